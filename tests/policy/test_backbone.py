@@ -120,3 +120,34 @@ def test_dtype_device_and_attention_from_config():
     if not torch.cuda.is_available():
         with pytest.raises(ConfigError):
             bbm.resolve_device("cuda")
+
+
+@pytest.mark.parametrize("kind", ["qwen3_5", "qwen3_vl", "qwen2_5_vl"])
+def test_tiny_sizes_from_config_and_defaults(kind):
+    from panovln_cli.config.sections.policy import TinySizes
+
+    tok = build_tiny_tokenizer()
+    default = bbm.tiny_config(kind, tok)
+    assert default.text_config.hidden_size == bbm.TINY_TEXT_HIDDEN == TinySizes().text_hidden
+    assert default.text_config.num_hidden_layers == bbm.TINY_TEXT_LAYERS == TinySizes().text_layers
+    assert default.vision_config.depth == bbm.TINY_VISION_DEPTH == TinySizes().vision_depth
+    sizes = TinySizes(text_hidden=96, text_layers=3, vision_hidden=48, vision_depth=2, linear_attention=False)
+    c = bbm.tiny_config(kind, tok, sizes)
+    assert (c.text_config.hidden_size, c.text_config.num_hidden_layers) == (96, 3)
+    assert (c.vision_config.hidden_size, c.vision_config.depth, c.vision_config.out_hidden_size) == (48, 2, 96)
+    assert c.text_config.num_attention_heads == 6
+    if kind == "qwen3_5":
+        assert default.text_config.layer_types == ["linear_attention", "full_attention"]
+        assert c.text_config.layer_types == ["full_attention"] * 3
+        hybrid = bbm.tiny_config(kind, tok, TinySizes(text_layers=4))
+        assert hybrid.text_config.layer_types == ["linear_attention", "full_attention"] * 2
+    with pytest.raises(ConfigError, match="tiny_size"):
+        bbm.tiny_config(kind, tok, TinySizes(text_hidden=72))
+
+
+def test_tiny_sizes_reach_the_built_model():
+    cfg = PolicyConfig(tiny=True, dtype="float32", device="cpu",
+                       tiny_size={"text_hidden": 96, "text_layers": 3, "vision_hidden": 48, "vision_depth": 2})
+    bb = bbm.load_backbone(cfg)
+    assert bb.hidden_size == 96 and len(bb.model.model.language_model.layers) == 3
+    assert len(bb.vision.blocks) == 2

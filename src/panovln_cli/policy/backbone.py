@@ -116,22 +116,35 @@ def _token_ids(tok) -> dict[str, int]:
     return ids
 
 
-def tiny_config(kind: str, tokenizer):
-    """A random-weight config of ``kind`` with tiny sizes and ``tokenizer``'s vocabulary and ids."""
+def tiny_config(kind: str, tokenizer, sizes: Any = None):
+    """A random-weight config of ``kind`` with tiny sizes and ``tokenizer``'s vocabulary and ids.
+
+    ``sizes`` (a ``policy.tiny_size`` section, or None for the defaults) sets the hidden sizes and
+    depths; head counts follow from them (16-dim text heads, 16-dim vision heads).
+    """
     spec = spec_for(kind)
     v = len(tokenizer)
-    text_common = {"vocab_size": v, "hidden_size": TINY_TEXT_HIDDEN, "intermediate_size": 2 * TINY_TEXT_HIDDEN,
-                       "num_hidden_layers": TINY_TEXT_LAYERS, "num_attention_heads": 4, "num_key_value_heads": 2,
+    th = int(getattr(sizes, "text_hidden", TINY_TEXT_HIDDEN))
+    tl = int(getattr(sizes, "text_layers", TINY_TEXT_LAYERS))
+    vh = int(getattr(sizes, "vision_hidden", TINY_VISION_HIDDEN))
+    vd = int(getattr(sizes, "vision_depth", TINY_VISION_DEPTH))
+    linear = bool(getattr(sizes, "linear_attention", True))
+    if th % 16 or vh % 16:
+        raise ConfigError(f"tiny sizes text_hidden={th}, vision_hidden={vh} must be multiples of 16",
+                          where="policy.tiny_size", fix="use 64, 96, 128, ... (16-dim attention heads)")
+    n_heads = th // 16
+    text_common = {"vocab_size": v, "hidden_size": th, "intermediate_size": 2 * th,
+                       "num_hidden_layers": tl, "num_attention_heads": n_heads, "num_key_value_heads": max(1, n_heads // 2),
                        "bos_token_id": None, "eos_token_id": tokenizer.eos_token_id, "pad_token_id": tokenizer.pad_token_id,
                        "max_position_embeddings": 8192, "tie_word_embeddings": True}
-    vision_common = {"depth": TINY_VISION_DEPTH, "hidden_size": TINY_VISION_HIDDEN, "intermediate_size": 2 * TINY_VISION_HIDDEN,
-                         "num_heads": 2, "patch_size": spec.patch_size, "spatial_merge_size": spec.merge_size,
-                         "temporal_patch_size": 2, "out_hidden_size": TINY_TEXT_HIDDEN}
+    vision_common = {"depth": vd, "hidden_size": vh, "intermediate_size": 2 * vh,
+                         "num_heads": vh // 16, "patch_size": spec.patch_size, "spatial_merge_size": spec.merge_size,
+                         "temporal_patch_size": 2, "out_hidden_size": th}
     cls = _transformers_class(spec.config_class)
     if kind == "qwen3_5":
         text = dict(text_common, head_dim=32, linear_num_key_heads=2, linear_num_value_heads=4,
                     linear_key_head_dim=16, linear_value_head_dim=16,
-                    layer_types=["linear_attention", "full_attention"][:TINY_TEXT_LAYERS],
+                    layer_types=(["linear_attention", "full_attention"] * tl)[:tl] if linear else ["full_attention"] * tl,
                     rope_parameters={"rope_type": "default", "rope_theta": 10_000_000.0, "mrope_section": [2, 1, 1],
                                      "mrope_interleaved": True, "partial_rotary_factor": 0.25})
         vision = dict(vision_common, num_position_embeddings=256)
@@ -143,7 +156,7 @@ def tiny_config(kind: str, tokenizer):
     else:
         text = dict(text_common, rope_parameters={"rope_type": "default", "rope_theta": 1_000_000.0,
                                                   "mrope_section": [4, 2, 2]})
-        vision = dict(vision_common, window_size=112, fullatt_block_indexes=[0])
+        vision = dict(vision_common, window_size=112, fullatt_block_indexes=list(range(vd)))
     return cls(text_config=text, vision_config=vision, tie_word_embeddings=True, **_token_ids(tokenizer))
 
 
@@ -260,13 +273,13 @@ def resolve_device(name: str) -> str:
 
 def build_tiny_backbone(kind: str, seed: int = 0, dtype=None, device: str = "cpu",
                         attn_implementation: str | None = "sdpa", min_pixels: int | None = None,
-                        max_pixels: int | None = None) -> Backbone:
+                        max_pixels: int | None = None, sizes: Any = None) -> Backbone:
     import torch
 
     from .processors import build_tiny_processor
 
     proc = build_tiny_processor(kind, min_pixels, max_pixels)
-    config = tiny_config(kind, proc.tokenizer)
+    config = tiny_config(kind, proc.tokenizer, sizes)
     if attn_implementation:
         config._attn_implementation = attn_implementation
     model_cls = _transformers_class(spec_for(kind).model_class)
@@ -289,7 +302,8 @@ def load_backbone(cfg, source: str | None = None) -> Backbone:
     if source is None and cfg.tiny:
         return build_tiny_backbone(cfg.backbone, seed=cfg.seed, dtype=dtype, device=device,
                                    attn_implementation=cfg.attn_implementation,
-                                   min_pixels=cfg.image_min_pixels, max_pixels=cfg.image_max_pixels)
+                                   min_pixels=cfg.image_min_pixels, max_pixels=cfg.image_max_pixels,
+                                   sizes=getattr(cfg, "tiny_size", None))
     model_id = cfg.model_id
     if not model_id or (model_id == SPECS["qwen3_5"].default_model_id and spec.kind != "qwen3_5"):
         model_id = spec.default_model_id  # backbone switched, model_id left at the Qwen3.5 default

@@ -43,12 +43,25 @@ class GeometryConfig(Section):
     zero_init: bool = Field(False, description="zero the fusion MLP's last layer, so untrained fusion is the identity")
 
 
+class TinySizes(Section):
+    """Sizes of a tiny random-init backbone (``policy.tiny``); the classes stay the real ones."""
+
+    text_hidden: int = Field(64, ge=8, description="language model hidden size (heads are derived)")
+    text_layers: int = Field(2, ge=1, description="decoder layers; Qwen3.5 alternates linear / full attention")
+    vision_hidden: int = Field(32, ge=8, description="vision tower hidden size")
+    vision_depth: int = Field(1, ge=1, description="vision transformer blocks")
+    linear_attention: bool = Field(True, description="Qwen3.5: alternate linear (Gated DeltaNet) and full attention "
+                                                     "layers as the real model does; false = full attention only "
+                                                     "(~1.3x faster on CPU, where the linear kernel is PyTorch)")
+
+
 class PolicyConfig(Section):
     name: str = Field("panovln", description="'panovln' or a reference policy: oracle, random, forward")
     checkpoint: str | None = None
     backbone: Literal["qwen3_5", "qwen3_vl", "qwen2_5_vl"] = "qwen3_5"
     model_id: str = "Qwen/Qwen3.5-4B"
     tiny: bool = False
+    tiny_size: TinySizes = TinySizes()
     dtype: Literal["bfloat16", "float16", "float32", "auto"] = "bfloat16"
     device: str = "auto"
     attn_implementation: str | None = "sdpa"
