@@ -97,3 +97,28 @@ def test_tiny_pipeline_and_torchrun_two_ranks(run_cli, tmp_path, capsys):
     recs = [json.loads(l) for l in (out2 / "metrics.jsonl").read_text().splitlines()]
     assert recs[0]["world_size"] == 2 and recs[0]["effective_batch"] == 2 * 2
     assert (out2 / "final" / "model.safetensors").is_file()
+
+
+def test_dagger_round_end_to_end(run_cli, tmp_path, capsys):
+    """train -> roll out the mixture in the simulator -> relabel with the expert -> retrain on the aggregate."""
+    bench = ["--set", f"bench.synthetic_dir={tmp_path / 'bench'}"] + TINY_BENCH + TINY_TRAIN
+    out = tmp_path / "run"
+    rc = run_cli("train", "--out", str(out), "--max-steps", "1", "--dagger", "1", *bench,
+                 "--set", "train.dagger_beta=[0.5]", "--set", "eval.max_steps=24", "--set", "cge.strategy=fixed",
+                 "--set", "cge.fixed_k=4")
+    captured = capsys.readouterr()
+    assert rc == 0, captured.err
+    assert "DAgger round 1" in captured.out + captured.err
+    roll = json.loads((out / "dagger-r1" / "rollouts.rank0.json").read_text())
+    assert roll["stats"]["beta"] == 0.5 and roll["stats"]["episodes"] == 2 == len(roll["rollouts"])
+    dagger = [s for s in roll["samples"] if s["source"] == "dagger"]
+    assert dagger and all(len(s["target"]) == 18 for s in dagger)
+    for r in roll["rollouts"]:  # the visited trajectory is recorded, at most eval.max_steps actions
+        assert 1 <= len(r["record"]["actions"]) <= 24
+        assert len(r["record"]["positions"]) == len(r["record"]["rotations"])
+    # the retraining phase ran on the aggregate and wrote its own final policy
+    recs = [json.loads(l) for l in (out / "dagger-r1" / "metrics.jsonl").read_text().splitlines()]
+    start = next(r for r in recs if r["event"] == "start")
+    base = json.loads((out / "samples.json").read_text())["samples"]
+    assert start["samples"] == base + len(roll["samples"])
+    assert (out / "dagger-r1" / "final" / "panovln_policy.json").is_file()
