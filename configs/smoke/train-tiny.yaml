@@ -1,11 +1,27 @@
 extends: base/cpu
 name: smoke/train-tiny
 description: >-
-  CPU training of the tiny Qwen3.5 policy (same transformers classes, random init) on the synthetic
-  benchmark's train split with decision-centric sampling and H=18. The recipe of Appendix A scaled
-  down by config only: a random-init tiny model needs larger learning rates than fine-tuning a 4B VLM.
+  CPU training of the tiny Qwen3.5 policy (same transformers classes, random init) with decision-centric
+  sampling and H=18, on the train split of a 30-house synthetic benchmark (the default benchmark's 6
+  train houses plus 24 more from the same generator and seed; the val_unseen houses stay held out).
+  The recipe of Appendix A scaled down by config only: a random-init tiny model needs larger learning
+  rates and many more updates than fine-tuning a 4B VLM. About 28 minutes on 2 cores. To train on
+  another synthetic directory, set all bench.* keys of that benchmark (otherwise it is rebuilt with
+  these 30-house settings).
+bench:
+  synthetic_dir: data/synthetic-train30
+  houses_train: 30
+  episodes_per_house: 30
+  val_seen_per_house: 0
+  val_unseen_per_house: 1
 policy:
   tiny: true
+  tiny_size:
+    text_hidden: 64
+    text_layers: 2
+    vision_hidden: 64
+    vision_depth: 1
+    linear_attention: false
   horizon: 18
   observation: erp
   history_max_frames: 4
@@ -16,20 +32,20 @@ data:
   stride: 6
 train:
   data: ["synthetic:train"]
-  epochs: 4
-  max_steps: 1000
+  epochs: 5
+  max_steps: 9000
   per_device_batch: 8
   grad_accum: 1
   effective_batch: 8
-  vision_lr: 1.0e-3
-  language_lr: 2.0e-3
-  merger_lr: 2.0e-3
-  projector_lr: 2.0e-3
+  vision_lr: 3.0e-3
+  language_lr: 3.0e-3
+  merger_lr: 3.0e-3
+  projector_lr: 3.0e-3
   warmup_ratio: 0.03
   precision: fp32
   gradient_checkpointing: false
   fused: false
-  num_workers: 1
-  save_every: 100
+  num_workers: 0
+  save_every: 1000
   keep_checkpoints: 20
   log_every: 10
