@@ -49,6 +49,10 @@ def test_mixing_is_per_call_seeded_and_respects_beta(monkeypatch):
         m.reset(_ep(), sim=None)
         runs.append([m.plan(inp).actions[0] for _ in range(40)])
     assert runs[0] == runs[1] and 5 < runs[0].count("forward") < 35
+    m.reset(_ep(), sim=None)  # a new episode restarts the per-episode call index, not the totals
+    m.plan(inp)
+    assert (m.calls, m.total_calls) == (1, 41)
+    assert m.expert_calls in (runs[1].count("forward"), runs[1].count("forward") + 1)
 
 
 def test_label_rollout_uses_expert_from_visited_states(monkeypatch):

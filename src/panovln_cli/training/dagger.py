@@ -67,7 +67,8 @@ class MixedPolicy:
         self.sim = None
         self.goal = None
         self.episode_id = ""
-        self.calls = 0
+        self.calls = 0  # policy calls in the current episode (seeds the per-call mixing)
+        self.total_calls = 0
         self.expert_calls = 0
 
     def reset(self, episode: Any = None, sim: Any = None) -> None:
@@ -80,6 +81,7 @@ class MixedPolicy:
     def plan(self, inp: PolicyInput) -> Plan:
         rng = np.random.default_rng(stable_seed(self.seed, (self.round, self.episode_id, self.calls)))
         self.calls += 1
+        self.total_calls += 1
         if rng.random() < self.beta:
             self.expert_calls += 1
             return one_hot_plan(expert_actions(self.sim, inp.state, self.goal, self.horizon))
@@ -155,7 +157,7 @@ def rollout_round(cfg: Any, episodes: list[Any], policy: Any, round_: int, dist:
         for s in sims.values():
             s.close()
         policy.network.train()
-    stats["expert_calls"], stats["calls"] = mixed.expert_calls, mixed.calls
+    stats["expert_calls"], stats["calls"] = mixed.expert_calls, mixed.total_calls
     return new_eps, new_samples, stats
 
 
@@ -168,9 +170,12 @@ def run_dagger(cfg: Any, out: Path, dist: DistInfo, *, episodes: list[Any], samp
                announce: Callable[[str], None] | None = None):
     from .api import load_policy_weights, prepare_data, train_once
 
+    from .samples import subset_episodes
+
     pool = [e for e in episodes if e.gt_actions]
-    if cfg.train.dagger_episodes is not None:
-        pool = pool[: cfg.train.dagger_episodes]
+    if cfg.train.dagger_episodes is not None and cfg.train.dagger_episodes < len(pool):
+        # a seeded subset over all houses (file order groups episodes by house)
+        pool = subset_episodes(pool, cfg.train.dagger_episodes, int(cfg.train.seed), "train.dagger_episodes")
     all_eps, all_samples = list(episodes), list(samples)
     result = None
     for r in range(1, cfg.train.dagger_rounds + 1):

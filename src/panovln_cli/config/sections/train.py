@@ -51,4 +51,5 @@ class TrainConfig(Section):
     history_seed: int = Field(0, description="seed of per-sample history-frame sampling")
     dagger_rounds: int = Field(0, ge=0)
     dagger_beta: list[float] = Field(default_factory=lambda: [0.5])
-    dagger_episodes: int | None = Field(None, ge=1)
+    dagger_episodes: int | None = Field(None, ge=1, description="roll out this many training episodes per "
+                                        "DAgger round (drawn with train.seed; default: all)")
