@@ -26,3 +26,20 @@ def test_subset_is_seeded_nested_and_in_file_order():
     assert a != subset_episodes(eps, 10, 7, "s@10")
     with pytest.raises(DataError, match="only 100 episodes"):
         subset_episodes(eps, 101, 42, "s@101")
+
+
+def test_training_never_rebuilds_a_benchmark_built_from_other_settings(tmp_path):
+    import json
+
+    from panovln_cli.config import load_config
+    from panovln_cli.errors import DataError
+    from panovln_cli.training.samples import load_training_episodes
+
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    (bench / "manifest.json").write_text(json.dumps({"config_hash": "0123456789abcdef"}))
+    cfg = load_config("smoke/train-tiny", [f"bench.synthetic_dir={bench}"]).config
+    with pytest.raises(DataError, match="other settings") as e:
+        load_training_episodes(cfg)
+    assert "eval.max_steps" in e.value.where
+    assert json.loads((bench / "manifest.json").read_text()) == {"config_hash": "0123456789abcdef"}  # untouched

@@ -199,6 +199,19 @@ def load_training_episodes(cfg: Any, progress: Callable | None = None) -> list[A
 
 
 def _ensure_synthetic(cfg: Any, progress: Callable | None) -> None:
-    from ..synthetic import ensure_synthetic_benchmark
+    """Build the synthetic benchmark on first use; never rebuild one made from other settings.
 
+    Its config hash covers the houses, the episode rules and ``eval.max_steps`` / ``sim`` motion
+    settings; rebuilding silently would replace the training episodes (and their cached frames).
+    """
+    from ..synthetic import config_hash, ensure_synthetic_benchmark, read_manifest
+
+    old = (read_manifest(cfg.bench.synthetic_dir) or {}).get("config_hash")
+    if old and old != config_hash(cfg):
+        raise DataError(f"{cfg.bench.synthetic_dir} holds a synthetic benchmark built from other settings "
+                        f"({old}; this config gives {config_hash(cfg)}), and training would rebuild it",
+                        where="bench.* / eval.max_steps / sim.*",
+                        fix="train with the settings it was built with (the -c preset, without --set overrides "
+                            "of bench.*, eval.max_steps or sim motion keys), point bench.synthetic_dir elsewhere, "
+                            "or delete the directory to rebuild it")
     ensure_synthetic_benchmark(cfg, progress=progress)
