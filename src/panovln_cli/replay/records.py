@@ -156,14 +156,14 @@ class RunDir:
         self._config: Any = None
         self._config_raw: dict | None = None
 
-    def _read_meta(self) -> dict:
-        p = self.path / "meta.json"
+    def _required_file(self, name: str, fix: str) -> Path:
+        p = self.path / name
         if not p.is_file():
-            raise DataError(
-                "the run has no meta.json",
-                where=str(p),
-                fix="pass the --out directory of a 'panovln eval' run (it writes meta.json)",
-            )
+            raise DataError(f"the run has no {name}", where=str(p), fix=fix)
+        return p
+
+    def _read_meta(self) -> dict:
+        p = self._required_file("meta.json", "pass the --out directory of a 'panovln eval' run (it writes meta.json)")
         meta = read_json(p)
         version = meta.get("version") if isinstance(meta, dict) else None
         if version is None:
@@ -181,14 +181,7 @@ class RunDir:
 
     # ------------------------------------------------------------ config
     def _config_path(self) -> Path:
-        p = self.path / "config.resolved.yaml"
-        if not p.is_file():
-            raise DataError(
-                "the run has no config.resolved.yaml",
-                where=str(p),
-                fix="pass the --out directory of a 'panovln eval' run",
-            )
-        return p
+        return self._required_file("config.resolved.yaml", "pass the --out directory of a 'panovln eval' run")
 
     @property
     def config_raw(self) -> dict:
