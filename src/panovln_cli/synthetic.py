@@ -36,7 +36,8 @@ from .errors import DataError
 
 log = logging.getLogger(__name__)
 
-SYNTHETIC_VERSION = 3  # bump when sampling or instruction wording changes (invalidates caches)
+SYNTHETIC_VERSION = 4  # bump when sampling, the expert or instruction wording changes (invalidates caches)
+# 4: the shortest-path follower no longer dithers (F-L-F-R-…) between two grid headings
 MANIFEST = "manifest.json"
 SCENE_SUBDIR = "synthetic"
 SPLITS = ("train", "val_seen", "val_unseen")

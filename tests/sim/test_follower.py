@@ -116,3 +116,42 @@ def test_oracle_loop_without_rollout_helpers_reaches_the_goal():
             break
         sim.step(a)
     assert a == STOP and np.linalg.norm(_xz(sim.get_state().position) - [3, -2]) <= 0.25
+
+
+def _flips(actions):
+    """Turns undone by the next turn within 3 actions (the F-L-F-R dither)."""
+    n = 0
+    for i, a in enumerate(actions):
+        if a in (LEFT, RIGHT):
+            nxt = next((b for b in actions[i + 1:i + 4] if b in (LEFT, RIGHT)), None)
+            n += nxt is not None and nxt != a
+    return n
+
+
+@pytest.mark.parametrize("bearing_deg", [7.6, 8.0, -7.9, 22.6])
+def test_no_dither_towards_a_goal_between_two_grid_headings(wall_sim, bearing_deg):
+    # the goal's bearing falls between two headings of the 15° grid: without hysteresis the follower
+    # alternates L/R after every forward step as the error crosses ±7.5° (an unlearnable expert)
+    start = np.array([-3.0, 0.0, 4.0])
+    b = math.radians(bearing_deg)
+    goal = start + 4.0 * np.array([-math.sin(b), 0.0, -math.cos(b)])
+    actions, locations = shortest_path_actions(wall_sim, AgentState.from_heading(start, 0.0), goal)
+    assert np.linalg.norm(_xz(locations[-1]) - _xz(goal)) <= 0.25
+    assert _flips(actions) <= 1, "".join("SFLR"[a] for a in actions)
+    turns = sum(a in (LEFT, RIGHT) for a in actions)
+    assert turns <= round(abs(bearing_deg) / 15) + 3
+
+
+def test_hysteresis_only_while_facing_the_last_turns_heading():
+    sim = make_sim(room_with_wall())
+    fol = ShortestPathFollower(sim)
+    goal = [-3, 0, -3]
+    pos = [-3, 0, 1]
+    assert fol.next_action(goal, AgentState.from_heading(pos, math.radians(8))) == RIGHT  # now faces -7°
+    # still facing the heading that turn chose: an error of 7-15° the other way does not undo it
+    assert fol.next_action(goal, AgentState.from_heading(pos, math.radians(-7))) == FORWARD
+    assert fol.next_action(goal, AgentState.from_heading([-3, 0, 0.5], math.radians(-7))) == FORWARD
+    # beyond a full turn it turns back; facing another heading the plain ±7.5° rule applies
+    assert fol.next_action(goal, AgentState.from_heading(pos, math.radians(-7) - math.radians(9))) == LEFT
+    fresh = ShortestPathFollower(sim)
+    assert fresh.next_action(goal, AgentState.from_heading(pos, math.radians(-8))) == LEFT

@@ -33,13 +33,33 @@ def test_training_never_rebuilds_a_benchmark_built_from_other_settings(tmp_path)
 
     from panovln_cli.config import load_config
     from panovln_cli.errors import DataError
+    from panovln_cli.synthetic import SYNTHETIC_VERSION
     from panovln_cli.training.samples import load_training_episodes
 
     bench = tmp_path / "bench"
     bench.mkdir()
-    (bench / "manifest.json").write_text(json.dumps({"config_hash": "0123456789abcdef"}))
+    manifest = {"version": SYNTHETIC_VERSION, "config_hash": "0123456789abcdef"}
+    (bench / "manifest.json").write_text(json.dumps(manifest))
     cfg = load_config("smoke/train-tiny", [f"bench.synthetic_dir={bench}"]).config
     with pytest.raises(DataError, match="other settings") as e:
         load_training_episodes(cfg)
     assert "eval.max_steps" in e.value.where
-    assert json.loads((bench / "manifest.json").read_text()) == {"config_hash": "0123456789abcdef"}  # untouched
+    assert json.loads((bench / "manifest.json").read_text()) == manifest  # untouched
+
+
+def test_training_rebuilds_a_benchmark_of_an_older_generator_version(tmp_path, monkeypatch):
+    import json
+
+    import panovln_cli.synthetic as synthetic
+    from panovln_cli.config import load_config
+    from panovln_cli.training.samples import _ensure_synthetic
+
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    (bench / "manifest.json").write_text(json.dumps({"version": synthetic.SYNTHETIC_VERSION - 1,
+                                                     "config_hash": "0123456789abcdef"}))
+    calls = []
+    monkeypatch.setattr(synthetic, "ensure_synthetic_benchmark", lambda cfg, progress=None: calls.append(cfg))
+    cfg = load_config("smoke/train-tiny", [f"bench.synthetic_dir={bench}"]).config
+    _ensure_synthetic(cfg, None)  # stale (an older expert / wording): rebuilt, not refused
+    assert len(calls) == 1

@@ -3,8 +3,11 @@
 :class:`ShortestPathFollower` looks at the simulator's shortest path from the current pose to the
 goal (re-planned every step, so the first waypoint is the first corner not in straight sight),
 turns toward it when the heading error exceeds half a turn (±7.5° for 15° turns) and moves
-forward otherwise (on backends that can preview a move, a forward step that would make no
-progress starts a one-way detour turn until a step does); it stops when the geodesic distance to the goal is within ``goal_radius``,
+forward otherwise. Hysteresis: while the agent still faces the heading its last turn chose, turning
+back the other way needs an error above a full turn (a target between two headings of the 15° grid
+would otherwise make it dither F-L-F-R-F-L…, an expert no policy can imitate). On backends that can
+preview a move, a forward step that would make no progress starts a one-way detour turn until a
+step does. It stops when the geodesic distance to the goal is within ``goal_radius``,
 when no step can bring it closer (the goal is off the walkable area), or when the goal is
 unreachable. :func:`shortest_path_actions` rolls it out into VLN-CE style ground truth (the
 locations after reset and after every action, ending with STOP); :func:`follow_waypoints` walks
@@ -47,6 +50,7 @@ class ShortestPathFollower:
                                  else _cfg_value(sim, "turn_angle_deg", 15.0))
         self.step_m = forward_step_m if forward_step_m is not None else _cfg_value(sim, "forward_step_m", 0.25)
         self._detour: tuple | None = None  # (goal key, turn action, turns so far) while blocked
+        self._turned: tuple[float, int] | None = None  # (heading after the last turn, that turn)
 
     def next_action(self, goal: Sequence[float], state: AgentState | None = None,
                     radius: float | None = None) -> int:
@@ -75,7 +79,10 @@ class ShortestPathFollower:
         key = (round(float(goal[0]), 4), round(float(goal[2]), 4))
         detour = self._detour if self._detour is not None and self._detour[0] == key else None
         if detour is None and abs(err) > 0.5 * self.turn + 1e-9:
-            return LEFT if err > 0 else RIGHT
+            want = LEFT if err > 0 else RIGHT
+            if not self._undoes_last_turn(want, st.heading, err):
+                self._turned = (st.heading + (self.turn if want == LEFT else -self.turn), want)
+                return want
         if self._forward_progresses(pos, st.heading, goal, d):
             self._detour = None
             return FORWARD
@@ -89,6 +96,13 @@ class ShortestPathFollower:
             return STOP  # no heading makes progress: stuck
         self._detour = (key, detour[1], detour[2] + 1)
         return detour[1]
+
+    def _undoes_last_turn(self, want: int, heading: float, err: float) -> bool:
+        """Hysteresis: the agent still faces the heading of its last turn, ``want`` turns back and the
+        error is within a full turn (then going forward is as good; beyond it, turn)."""
+        if self._turned is None or self._turned[1] == want or abs(err) > self.turn + 1e-9:
+            return False
+        return abs(math.remainder(heading - self._turned[0], 2 * math.pi)) < 1e-4
 
     def _forward_progresses(self, pos: np.ndarray, heading: float, goal: np.ndarray, d: float) -> bool:
         """Whether a forward step gets geodesically closer (only for backends that can preview a move)."""

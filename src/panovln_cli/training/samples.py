@@ -203,11 +203,13 @@ def _ensure_synthetic(cfg: Any, progress: Callable | None) -> None:
 
     Its config hash covers the houses, the episode rules and ``eval.max_steps`` / ``sim`` motion
     settings; rebuilding silently would replace the training episodes (and their cached frames).
+    One written by an older generator version (``SYNTHETIC_VERSION``) is stale and is rebuilt.
     """
-    from ..synthetic import config_hash, ensure_synthetic_benchmark, read_manifest
+    from ..synthetic import SYNTHETIC_VERSION, config_hash, ensure_synthetic_benchmark, read_manifest
 
-    old = (read_manifest(cfg.bench.synthetic_dir) or {}).get("config_hash")
-    if old and old != config_hash(cfg):
+    manifest = read_manifest(cfg.bench.synthetic_dir) or {}
+    old = manifest.get("config_hash")
+    if old and old != config_hash(cfg) and manifest.get("version") == SYNTHETIC_VERSION:
         raise DataError(f"{cfg.bench.synthetic_dir} holds a synthetic benchmark built from other settings "
                         f"({old}; this config gives {config_hash(cfg)}), and training would rebuild it",
                         where="bench.* / eval.max_steps / sim.*",
