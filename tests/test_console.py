@@ -36,3 +36,21 @@ def test_plain_progress_shows_no_rate_from_a_microsecond(capsys):
         update(1, info="house_000")
     first = capsys.readouterr().err.splitlines()[0]
     assert first.startswith("houses: 1/9") and "-/s" in first and "ETA" not in first
+
+
+def test_progress_rate_ignores_the_work_a_resumed_run_jumps_over(capsys, monkeypatch):
+    import time as _time
+
+    now = [100.0]
+    monkeypatch.setattr(_time, "monotonic", lambda: now[0])
+    monkeypatch.setattr(con, "LOG_EVERY_S", 0.0)
+    with con.progress("train", 9000) as update:
+        update(2001)  # resumed at step 2001: the baseline, not 2001 items in no time
+        now[0] += 10
+        update(40)
+        now[0] += 10
+        update(40)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].startswith("train: 2001/9000") and "-/s" in lines[0]
+    assert "4.00/s" in lines[1] and "ETA 0:28:59" in lines[1]  # (9000 - 2041) / 4 per s
+    assert "4.00/s" in lines[2] and "ETA 0:28:49" in lines[2]

@@ -44,6 +44,8 @@ def progress(description: str, total: int | None, *, fields: str = "") -> Iterat
 
     On a terminal a live rich bar; otherwise (logs of CI, SLURM, nohup) plain lines, throttled to
     one every ``LOG_EVERY_S`` seconds plus the first and the last, so logs show progress too.
+    The rate (and ETA) counts the items after the first update only: a resumed run's first update
+    jumps over the work done before it, which must not read as thousands of items a second.
     """
     if not console.is_terminal:
         yield from _plain_progress(description, total)
@@ -53,6 +55,7 @@ def progress(description: str, total: int | None, *, fields: str = "") -> Iterat
             TextColumn("{task.fields[info]}")]
     with Progress(*cols, console=console, transient=False) as prog:
         task = prog.add_task(description, total=total, rate="", info=fields)
+        rate = _Rate()
 
         def update(advance: int = 1, info: str | None = None, total: int | None = None) -> None:
             t = prog.tasks[0]
@@ -61,24 +64,42 @@ def progress(description: str, total: int | None, *, fields: str = "") -> Iterat
                 kwargs["total"] = total
             if info is not None:
                 kwargs["info"] = info
-            elapsed = t.elapsed or 0.0
-            if elapsed > 0 and t.completed + advance > 0:
-                kwargs["rate"] = f"{(t.completed + advance) / elapsed:.2f}/s"
+            r = rate.update(t.completed + advance)
+            if r > 0:
+                kwargs["rate"] = f"{r:.2f}/s"
             prog.update(task, **kwargs)
 
         yield update
 
 
+class _Rate:
+    """Items per second since the first update (whose items, e.g. a resumed run's, are the baseline)."""
+
+    def __init__(self) -> None:
+        self.base: tuple[int, float] | None = None
+
+    def update(self, done: int) -> float:
+        import time
+
+        now = time.monotonic()
+        if self.base is None:
+            self.base = (done, now)
+            return 0.0
+        el = now - self.base[1]
+        # no rate from so little time (the second item may land microseconds after the first)
+        return (done - self.base[0]) / el if el >= MIN_RATE_S and done > self.base[0] else 0.0
+
+
 def _plain_progress(description: str, total: int | None) -> Iterator[Any]:
     import time
 
-    state = {"done": 0, "total": total, "t0": time.monotonic(), "last": -1e9, "info": ""}
+    state = {"done": 0, "total": total, "t0": time.monotonic(), "last": -1e9, "info": "", "rate": 0.0}
+    rates = _Rate()
 
     def line(final: bool = False) -> None:
         el = time.monotonic() - state["t0"]
         done, tot = state["done"], state["total"]
-        # the first item may land within microseconds of the start: no rate from so little time
-        rate = done / el if el >= MIN_RATE_S else 0.0
+        rate = state["rate"]
         parts = [f"{description}: {done}" + (f"/{tot}" if tot else "")]
         if tot:
             parts.append(f"{100.0 * done / tot:.0f}%")
@@ -98,6 +119,7 @@ def _plain_progress(description: str, total: int | None) -> Iterator[Any]:
             state["total"] = total
         if info is not None:
             state["info"] = info
+        state["rate"] = rates.update(state["done"])
         first = state["last"] < 0
         finished = bool(state["total"]) and state["done"] >= state["total"]
         if first or finished or time.monotonic() - state["last"] >= LOG_EVERY_S:
