@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -83,7 +84,12 @@ def test_tiny_pipeline_and_torchrun_two_ranks(run_cli, tmp_path, capsys):
     bench = ["--set", f"bench.synthetic_dir={tmp_path / 'bench'}"] + TINY_BENCH + TINY_TRAIN
     out = tmp_path / "run"
     rc = run_cli("train", "--out", str(out), "--max-steps", "2", *bench)
-    assert rc == 0, capsys.readouterr().err
+    captured = capsys.readouterr()
+    assert rc == 0, captured.err
+    prior = json.loads((out / "samples.json").read_text())["input_free_prior"]
+    assert 0 < prior["nll"] < math.log(4) and prior["context"] == 8  # below a uniform guess
+    said = captured.out + captured.err
+    assert f"{prior['nll']:.3f}" in said and "ignores its inputs" in said
     recs = [json.loads(l) for l in (out / "metrics.jsonl").read_text().splitlines()]
     assert [r["step"] for r in recs if r["event"] == "step"] == [1, 2]
     assert (out / "final" / "panovln_policy.json").is_file()

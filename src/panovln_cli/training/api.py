@@ -89,12 +89,16 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
 def sample_summary(samples: list[Any], cfg: Any) -> dict[str, Any]:
     from collections import Counter
 
+    from .prior import input_free_prior
+
     first = Counter(s.target[0] for s in samples)
+    prior = input_free_prior([s.target_words for s in samples])
     return {"samples": len(samples), "episodes": len({(s.scene_id, s.episode_id) for s in samples}),
             "sampling": cfg.data.sampling, "stride": cfg.data.stride, "horizon": cfg.policy.horizon,
             "observation": cfg.policy.observation,
             "first_action_counts": {k: first.get(i, 0) for i, k in enumerate(("stop", "forward", "left", "right"))},
-            "sources": dict(Counter(s.source for s in samples))}
+            "sources": dict(Counter(s.source for s in samples)),
+            "input_free_prior": {k: (round(v, 4) if isinstance(v, float) else v) for k, v in prior.items()}}
 
 
 def train_once(cfg: Any, out: Path, dist: DistInfo, dataset: Any, *, policy: Any, net: Any, resume: bool,
@@ -132,6 +136,10 @@ def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress
                 announce(f"{summary['samples']} training states from {summary['episodes']} episodes "
                          f"({cfg.data.sampling} sampling, H={cfg.policy.horizon}, {cfg.policy.observation}); "
                          f"{plan.message}")
+                prior = summary["input_free_prior"]
+                announce(f"loss floor of a policy that ignores its inputs (action prior, {prior['context']} words "
+                         f"of context): {prior['nll']:.3f}; a training loss that stays there means the policy "
+                         "does not use what it sees or reads")
         seed_everything(cfg.train.seed)
         policy, net = build_policy(cfg)
         result = train_once(cfg, out, dist, dataset, policy=policy, net=net, resume=resume, progress=progress)
