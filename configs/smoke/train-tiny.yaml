@@ -19,6 +19,7 @@ policy:
   tiny_size:
     text_hidden: 64
     text_layers: 2
+    text_head_dim: 64
     vision_hidden: 64
     vision_depth: 1
     linear_attention: false
@@ -33,7 +34,7 @@ data:
 train:
   data: ["synthetic:train"]
   epochs: 5
-  max_steps: 9000
+  max_steps: 8000
   per_device_batch: 8
   grad_accum: 1
   effective_batch: 8

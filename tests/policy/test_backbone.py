@@ -151,3 +151,23 @@ def test_tiny_sizes_reach_the_built_model():
     bb = bbm.load_backbone(cfg)
     assert bb.hidden_size == 96 and len(bb.model.model.language_model.layers) == 3
     assert len(bb.vision.blocks) == 2
+
+
+@pytest.mark.parametrize("kind", ["qwen3_5", "qwen3_vl", "qwen2_5_vl"])
+def test_text_head_dim_overrides_the_language_model_heads(kind):
+    from panovln_cli.config.sections.policy import TinySizes
+
+    tok = build_tiny_tokenizer()
+    default = bbm.tiny_config(kind, tok)
+    assert getattr(default.text_config, "head_dim", None) in ({"qwen3_5": 32, "qwen3_vl": 16}.get(kind), None)
+    if kind == "qwen2_5_vl":  # its attention ignores a configured head size: refused, not silently dropped
+        with pytest.raises(ConfigError, match="text_head_dim"):
+            bbm.tiny_config(kind, tok, TinySizes(text_head_dim=64))
+        return
+    c = bbm.tiny_config(kind, tok, TinySizes(text_head_dim=64, linear_attention=False))
+    assert c.text_config.head_dim == 64
+    cfg = PolicyConfig(tiny=True, dtype="float32", device="cpu", backbone=kind,
+                       tiny_size={"text_head_dim": 64, "linear_attention": False})
+    attn = bbm.load_backbone(cfg).model.model.language_model.layers[-1].self_attn
+    heads = c.text_config.num_attention_heads
+    assert attn.q_proj.out_features in (heads * 64, 2 * heads * 64)  # Qwen3.5 adds the output gate

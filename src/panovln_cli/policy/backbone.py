@@ -120,7 +120,8 @@ def tiny_config(kind: str, tokenizer, sizes: Any = None):
     """A random-weight config of ``kind`` with tiny sizes and ``tokenizer``'s vocabulary and ids.
 
     ``sizes`` (a ``policy.tiny_size`` section, or None for the defaults) sets the hidden sizes and
-    depths; head counts follow from them (16-dim text heads, 16-dim vision heads).
+    depths; head counts follow from them (16-dim text heads, 16-dim vision heads); ``text_head_dim``
+    overrides the language model's head size.
     """
     spec = spec_for(kind)
     v = len(tokenizer)
@@ -129,6 +130,7 @@ def tiny_config(kind: str, tokenizer, sizes: Any = None):
     vh = int(getattr(sizes, "vision_hidden", TINY_VISION_HIDDEN))
     vd = int(getattr(sizes, "vision_depth", TINY_VISION_DEPTH))
     linear = bool(getattr(sizes, "linear_attention", True))
+    head_dim = getattr(sizes, "text_head_dim", None)
     if th % 16 or vh % 16:
         raise ConfigError(f"tiny sizes text_hidden={th}, vision_hidden={vh} must be multiples of 16",
                           where="policy.tiny_size", fix="use 64, 96, 128, ... (16-dim attention heads)")
@@ -157,6 +159,11 @@ def tiny_config(kind: str, tokenizer, sizes: Any = None):
         text = dict(text_common, rope_parameters={"rope_type": "default", "rope_theta": 1_000_000.0,
                                                   "mrope_section": [4, 2, 2]})
         vision = dict(vision_common, window_size=112, fullatt_block_indexes=list(range(vd)))
+    if head_dim is not None and kind == "qwen2_5_vl":
+        raise ConfigError("Qwen2.5-VL's attention derives its head size from hidden size / heads",
+                          where="policy.tiny_size.text_head_dim", fix="leave it unset for policy.backbone=qwen2_5_vl")
+    if head_dim is not None:
+        text["head_dim"] = int(head_dim)
     return cls(text_config=text, vision_config=vision, tie_word_embeddings=True, **_token_ids(tokenizer))
 
 

@@ -48,6 +48,10 @@ class TinySizes(Section):
 
     text_hidden: int = Field(64, ge=8, description="language model hidden size (heads are derived)")
     text_layers: int = Field(2, ge=1, description="decoder layers; Qwen3.5 alternates linear / full attention")
+    text_head_dim: int | None = Field(None, ge=8, description="attention head size of the language model (None: "
+                                      "32 for Qwen3.5, 16 for Qwen3-VL, hidden/heads for Qwen2.5-VL). With "
+                                      "q/k norms (Qwen3.5, Qwen3-VL) it bounds how sharply a head can attend: "
+                                      "the real models use 256 / 128")
     vision_hidden: int = Field(32, ge=8, description="vision tower hidden size")
     vision_depth: int = Field(1, ge=1, description="vision transformer blocks")
     linear_attention: bool = Field(True, description="Qwen3.5: alternate linear (Gated DeltaNet) and full attention "
