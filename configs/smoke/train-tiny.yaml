@@ -34,7 +34,7 @@ data:
 train:
   data: ["synthetic:train"]
   epochs: 5
-  max_steps: 8000
+  max_steps: 6000
   per_device_batch: 8
   grad_accum: 1
   effective_batch: 8
