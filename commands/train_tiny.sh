@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Train the tiny CPU policy (smoke/train-tiny: 30-house synthetic train split, 9,000 updates, ~28 min on
+# Train the tiny CPU policy (smoke/train-tiny: 30-house synthetic train split, 6,000 updates, ~30 min on
 # 2 cores) and evaluate it on the default synthetic val_unseen split against the reference policies.
 # Then one DAgger round (60 rollouts, beta 0.2, 2,500 more updates): checkpoints/tiny-synthetic is
 # $OUT/dagger-r1/final of this run (see its README.md). CKPT=final evaluates the behaviour-cloning

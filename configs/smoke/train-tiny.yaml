@@ -5,7 +5,9 @@ description: >-
   sampling and H=18, on the train split of a 30-house synthetic benchmark (the default benchmark's 6
   train houses plus 24 more from the same generator and seed; the val_unseen houses stay held out).
   The recipe of Appendix A scaled down by config only: a random-init tiny model needs larger learning
-  rates and many more updates than fine-tuning a 4B VLM. About 28 minutes on 2 cores. To train on
+  rates and many more updates than fine-tuning a 4B VLM. 64-dim text attention heads: with Qwen3.5's q/k
+  norms a 32-dim head cannot attend sharply enough to pick the instruction's words out of ~270 tokens,
+  and learns to use the text several times slower. 6,000 updates, about 30 minutes on 2 cores. To train on
   another synthetic directory, set all bench.* keys of that benchmark (otherwise it is rebuilt with
   these 30-house settings).
 bench:
