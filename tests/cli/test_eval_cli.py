@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import click
 import pytest
@@ -32,7 +33,15 @@ def test_flags_map_to_overrides():
         flag_overrides(None, None, True, 3, False, None, None, None, None, None)
 
 
-def test_default_policy_is_oracle_with_a_notice():
+def test_default_policy_is_the_shipped_checkpoint_else_the_oracle(monkeypatch, tmp_path):
+    import panovln_cli.cli.eval_cmd as ec
+
+    shipped = Path(ec.__file__).resolve().parents[3] / ec.SHIPPED_CHECKPOINT
+    assert (shipped / "panovln_policy.json").is_file()  # the source tree ships the tiny checkpoint
+    more, notice = default_policy_overrides(None, (), [])
+    assert more[0] == "policy.name=panovln" and Path(more[1].split("=", 1)[1]).resolve() == shipped.resolve()
+    assert "tiny-synthetic" in notice
+    monkeypatch.setattr(ec, "DEFAULT_CHECKPOINTS", (str(tmp_path / "missing"), str(tmp_path)))  # no policy file
     more, notice = default_policy_overrides(None, (), [])
     assert more == ["policy.name=oracle"] and "oracle" in notice
     assert default_policy_overrides(None, (), ["policy.name=forward"]) == ([], None)
@@ -52,8 +61,11 @@ def test_eval_runs_and_prints_table(fake, tmp_path, capsys):
                                                                        "--cge", "--out", str(out)]
 
 
-def test_eval_with_no_arguments_uses_the_oracle(fake, tmp_path, monkeypatch, capsys):
+def test_eval_with_no_arguments_and_no_checkpoint_uses_the_oracle(fake, tmp_path, monkeypatch, capsys):
+    import panovln_cli.cli.eval_cmd as ec
+
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(ec, "DEFAULT_CHECKPOINTS", ())
     assert main(["eval", "--episodes", "2"]) == 0
     err = capsys.readouterr().err
     assert "oracle" in err

@@ -11,9 +11,12 @@ import click
 from .common import command_line, config_options, load, policy_overrides
 
 DEFAULT_PRESET = "base/cpu"
-# trained checkpoints ``panovln eval`` uses when none is given (first that exists); none ships yet,
-# so the default run evaluates the oracle reference policy and says so
-DEFAULT_CHECKPOINTS: tuple[str, ...] = ()
+# trained checkpoints ``panovln eval`` uses when none is given (the first that exists): the tiny CPU
+# policy of the source tree (``commands/train_tiny.sh``), as a path relative to the working directory
+# or next to this source tree (editable installs); without one it evaluates the oracle and says so
+SHIPPED_CHECKPOINT = "checkpoints/tiny-synthetic"
+DEFAULT_CHECKPOINTS: tuple[str, ...] = (SHIPPED_CHECKPOINT,
+                                        str(Path(__file__).resolve().parents[3] / SHIPPED_CHECKPOINT))
 
 
 def default_out() -> str:
@@ -51,8 +54,10 @@ def default_policy_overrides(config, overrides, extra) -> tuple[list[str], str |
                                  for o in [*overrides, *extra]):
         return [], None
     for ck in DEFAULT_CHECKPOINTS:
-        if Path(ck).exists():
-            return ["policy.name=panovln", f"policy.checkpoint={ck}"], None
+        if (Path(ck) / "panovln_policy.json").is_file():
+            return ["policy.name=panovln", f"policy.checkpoint={ck}"], (
+                f"no --policy or --checkpoint given: evaluating the shipped tiny CPU policy {ck} (trained on "
+                "synthetic houses, see its README.md; --policy oracle|random|forward for the reference policies)")
     return ["policy.name=oracle"], ("no --policy or --checkpoint given: evaluating the 'oracle' reference policy "
                                     "(use --checkpoint DIR for a PanoVLN model, e.g. the tiny CPU one in "
                                     "checkpoints/tiny-synthetic of the source tree)")
