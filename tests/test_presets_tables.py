@@ -444,7 +444,8 @@ DRY_RUNS = [
     ("smoke_eval.sh", [], {}, {"eval": 9}),
     ("table_horizon_ablation.sh", [], {}, {"train": 14, "eval": 14}),
     ("table_sampling_ablation.sh", [], {}, {"train": 2, "eval": 2}),
-    ("train_tiny.sh", [], {}, {"train": 2, "eval": 5}),  # behaviour cloning, then one DAgger round
+    ("train_tiny.sh", [], {}, {"train": 1, "eval": 5}),  # behaviour cloning (the shipped checkpoint)
+    ("train_tiny.sh", [], {"DAGGER": "1"}, {"train": 2, "eval": 5}),  # + one DAgger round
     ("train_torchrun.sh", [], {}, {"train": 1}),
 ]
 
