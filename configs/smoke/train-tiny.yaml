@@ -7,7 +7,7 @@ description: >-
   The recipe of Appendix A scaled down by config only: a random-init tiny model needs larger learning
   rates and many more updates than fine-tuning a 4B VLM. 64-dim text attention heads: with Qwen3.5's q/k
   norms a 32-dim head cannot attend sharply enough to pick the instruction's words out of ~270 tokens,
-  and learns to use the text several times slower. 6,000 updates, about 30 minutes on 2 cores. To train on
+  and learns to use the text several times slower. 6,000 updates, about 30 minutes on 2 cores (plus ~10 minutes, once, to build the benchmark and render its frames). To train on
   another synthetic directory, set all bench.* keys of that benchmark (otherwise it is rebuilt with
   these 30-house settings).
 bench:
