@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from contextlib import contextmanager
 from typing import Any, Iterator, Sequence
 
@@ -79,8 +80,6 @@ class _Rate:
         self.base: tuple[int, float] | None = None
 
     def update(self, done: int) -> float:
-        import time
-
         now = time.monotonic()
         if self.base is None:
             self.base = (done, now)
@@ -91,8 +90,6 @@ class _Rate:
 
 
 def _plain_progress(description: str, total: int | None) -> Iterator[Any]:
-    import time
-
     state = {"done": 0, "total": total, "t0": time.monotonic(), "last": -1e9, "info": "", "rate": 0.0}
     rates = _Rate()
 

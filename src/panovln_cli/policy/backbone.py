@@ -159,10 +159,10 @@ def tiny_config(kind: str, tokenizer, sizes: Any = None):
         text = dict(text_common, rope_parameters={"rope_type": "default", "rope_theta": 1_000_000.0,
                                                   "mrope_section": [4, 2, 2]})
         vision = dict(vision_common, window_size=112, fullatt_block_indexes=list(range(vd)))
-    if head_dim is not None and kind == "qwen2_5_vl":
-        raise ConfigError("Qwen2.5-VL's attention derives its head size from hidden size / heads",
-                          where="policy.tiny_size.text_head_dim", fix="leave it unset for policy.backbone=qwen2_5_vl")
     if head_dim is not None:
+        if kind == "qwen2_5_vl":
+            raise ConfigError("Qwen2.5-VL's attention derives its head size from hidden size / heads",
+                              where="policy.tiny_size.text_head_dim", fix="leave it unset for policy.backbone=qwen2_5_vl")
         text["head_dim"] = int(head_dim)
     return cls(text_config=text, vision_config=vision, tie_word_embeddings=True, **_token_ids(tokenizer))
 
