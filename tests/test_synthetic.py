@@ -57,8 +57,12 @@ def test_layout_splits_and_episode_contents(built):
     assert len(eps["train"]) == b.houses_train * b.episodes_per_house
     assert len(eps["val_seen"]) == b.houses_train * b.val_seen_per_house
     assert len(eps["val_unseen"]) == b.houses_val_unseen * b.episodes_per_house
+    assert b.houses_val_dev >= 1 and len(eps["val_dev"]) == b.houses_val_dev * b.episodes_per_house
     scenes = {s: {e.scene_id for e in v} for s, v in eps.items()}
     assert scenes["val_seen"] <= scenes["train"] and not (scenes["val_unseen"] & scenes["train"])
+    # val_dev (selection) houses are neither training nor val_unseen (report) houses
+    assert not scenes["val_dev"] & (scenes["train"] | scenes["val_unseen"])
+    assert man["houses"]["val_dev"] and not set(man["houses"]["val_dev"]) & set(man["houses"]["val_unseen"])
     assert all(s.startswith("synthetic/house_") for v in scenes.values() for s in v)
     ids = [e.episode_id for v in eps.values() for e in v]
     assert len(ids) == len(set(ids))

@@ -5,6 +5,7 @@ bench:
   synthetic_dir: data/synthetic-tiny
   houses_train: 1
   houses_val_unseen: 1
+  houses_val_dev: 1
   episodes_per_house: 4
   val_seen_per_house: 2
   min_house_area_m2: 30

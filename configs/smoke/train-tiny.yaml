@@ -16,6 +16,7 @@ bench:
   episodes_per_house: 30
   val_seen_per_house: 0
   val_unseen_per_house: 1
+  houses_val_dev: 0
 policy:
   tiny: true
   tiny_size:

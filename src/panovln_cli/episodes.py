@@ -95,7 +95,7 @@ def benchmark_paths(bench_cfg: Any, split: str | None = None, *, scenes_dir: str
         eps = root / "episodes" / split / f"{split}.json.gz"
         scenes = Path(scenes_dir) if scenes_dir else root / "scenes"
         fix = ("build it with 'panovln build-data --synthetic-bench --out " + str(root) + "' "
-               "('panovln eval' builds it automatically); splits: train, val_seen, val_unseen")
+               "('panovln eval' builds it automatically); splits: train, val_seen, val_dev, val_unseen")
     elif name in ("r2r", "rxr"):
         data = Path(bench_cfg.data_dir)
         if name == "r2r":

@@ -3,12 +3,14 @@
 :func:`build_synthetic_benchmark` writes, under ``out_dir`` (default ``bench.synthetic_dir``)::
 
     scenes/synthetic/house_000.glb + house_000.json      houses (sim/procgen.py; sidecar schema there)
-    episodes/{split}/{split}.json.gz + {split}_gt.json.gz  splits train, val_seen, val_unseen
+    episodes/{split}/{split}.json.gz + {split}_gt.json.gz  splits train, val_seen, val_dev, val_unseen
     manifest.json                                        seed, config hash, houses, counts
     .cache/house_000.episodes.json                       per-house episodes (resume)
 
 Houses ``0 .. houses_train-1`` give the ``train`` and ``val_seen`` splits (different episodes of the
-same houses); the next ``houses_val_unseen`` houses give ``val_unseen``. Each episode: a start and
+same houses); the next ``houses_val_unseen`` houses give ``val_unseen``, and ``houses_val_dev`` more
+houses, drawn from a third seed stream, give ``val_dev``: unseen houses to select checkpoints and
+settings on, so ``val_unseen`` stays a split nobody selects on. Each episode: a start and
 a goal sampled on the walkable area of the embedded ``mesh`` simulator, geodesic distance in
 ``[min_geodesic_m, max_geodesic_m]``, a random start heading, the shortest path's corners as
 ``reference_path``, the shortest-path follower's ``actions``/``locations`` as ground truth and a
@@ -40,7 +42,9 @@ SYNTHETIC_VERSION = 4  # bump when sampling, the expert or instruction wording c
 # 4: the shortest-path follower no longer dithers (F-L-F-R-…) between two grid headings
 MANIFEST = "manifest.json"
 SCENE_SUBDIR = "synthetic"
-SPLITS = ("train", "val_seen", "val_unseen")
+SPLITS = ("train", "val_seen", "val_dev", "val_unseen")
+# house pools: each draws its houses' seeds from its own stream (SeedSequence([bench.seed, pool, index]))
+POOL_TRAIN, POOL_VAL_UNSEEN, POOL_VAL_DEV = 0, 1, 2
 FEASIBLE_M = 0.5  # the follower's rollout must end this close (geodesic) to the goal
 STARTS_PER_GOAL = 16
 ATTEMPTS_PER_EPISODE = 40
@@ -53,8 +57,10 @@ def _digest(obj: Any) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def house_params(cfg: Any, index: int, held_out: bool) -> dict[str, Any]:
-    """Everything a house depends on (its seed derives from ``bench.seed`` and its slot)."""
+def house_params(cfg: Any, index: int, held_out: bool | int) -> dict[str, Any]:
+    """Everything a house depends on (its seed derives from ``bench.seed`` and its slot).
+
+    ``held_out`` is the house pool: False/0 train, True/1 val_unseen, 2 val_dev."""
     from .sim.procgen import GENERATOR
 
     b = cfg.bench
@@ -78,6 +84,8 @@ def config_hash(cfg: Any) -> str:
     b = cfg.bench
     counts = {k: getattr(b, k) for k in ("houses_train", "houses_val_unseen", "episodes_per_house",
                                          "val_seen_per_house", "val_unseen_per_house")}
+    if b.houses_val_dev:  # benchmarks without val_dev keep their old hash
+        counts["houses_val_dev"] = b.houses_val_dev
     return _digest({"house": house_params(cfg, 0, False), "episodes": episode_params(cfg), "counts": counts})
 
 
@@ -91,6 +99,9 @@ def _plan(cfg: Any) -> list[dict[str, Any]]:
     for j in range(b.houses_val_unseen):
         plan.append({"name": f"house_{b.houses_train + j:03d}", "index": j, "held_out": True,
                      "counts": {"val_unseen": n_val}})
+    for j in range(b.houses_val_dev):
+        plan.append({"name": f"house_{b.houses_train + b.houses_val_unseen + j:03d}", "index": j,
+                     "held_out": POOL_VAL_DEV, "counts": {"val_dev": n_val}})
     return plan
 
 
@@ -247,7 +258,7 @@ def build_synthetic_benchmark(cfg: Any, out_dir: str | Path | None = None,
     def done(info: dict, doc: dict, item: dict) -> None:
         results[item["name"]] = (info, doc)
         if progress is not None:
-            kind = "val_unseen" if item["held_out"] else "train+val_seen"
+            kind = "+".join(item["counts"]) if item["held_out"] else "train+val_seen"
             n_eps = sum(len(v) for v in doc["splits"].values())
             progress(len(results), len(plan), f"{item['name']} ({kind}, {info['area_m2']:.0f} m², "
                                               f"{info['rooms']} rooms): {n_eps} episodes")
@@ -299,7 +310,8 @@ def build_synthetic_benchmark(cfg: Any, out_dir: str | Path | None = None,
         "version": SYNTHETIC_VERSION, "seed": int(cfg.bench.seed), "config_hash": config_hash(cfg),
         "scenes_dir": "scenes", "scene_prefix": SCENE_SUBDIR,
         "houses": {"train": [p["name"] for p in plan if not p["held_out"]],
-                   "val_unseen": [p["name"] for p in plan if p["held_out"]]},
+                   "val_unseen": [p["name"] for p in plan if "val_unseen" in p["counts"]],
+                   "val_dev": [p["name"] for p in plan if "val_dev" in p["counts"]]},
         "splits": counts, "rejected_pairs": rejected, "vocab_size": vocab["num_vocab"],
         "params": {"house": {k: v for k, v in house_params(cfg, 0, False).items() if k != "seed"},
                    "episodes": episode_params(cfg)},
@@ -330,7 +342,7 @@ def is_current(cfg: Any, out_dir: str | Path | None = None) -> bool:
     for split in SPLITS:
         if not (out / "episodes" / split / f"{split}.json.gz").exists():
             return False
-    names = [*man["houses"]["train"], *man["houses"]["val_unseen"]]
+    names = [*man["houses"]["train"], *man["houses"]["val_unseen"], *man["houses"].get("val_dev", [])]
     return all((out / "scenes" / SCENE_SUBDIR / f"{n}.glb").exists() for n in names)
 
 

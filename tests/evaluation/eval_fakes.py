@@ -56,7 +56,9 @@ class PlaneSim:
     def render_erp(self, height=None, *, depth=True, state=None):
         self.renders += 1
         h = height or 8
-        return Observation(np.zeros((h, 2 * h, 3), np.uint8), None, "erp")
+        d = np.full((h, 2 * h), 2.0 + float(state.position[0]) if state is not None else 2.0, np.float32) \
+            if depth else None
+        return Observation(np.zeros((h, 2 * h, 3), np.uint8), d, "erp")
 
     def render_perspective(self, hfov_deg=90.0, width=8, height=6, *, depth=True, state=None):
         self.renders += 1

@@ -128,3 +128,22 @@ def test_frame_history_cache_and_bounds():
     assert len(h) == 4
     with pytest.raises(IndexError):
         h.frame(4)
+
+
+def test_a_policy_that_needs_depth_gets_the_current_range_panorama():
+    class DepthPolicy(LookingPolicy):
+        needs_depth = True
+
+        def plan(self, inp):
+            self.seen.append(None if inp.depth is None else (inp.depth.shape, float(inp.depth[0, 0])))
+            return one_hot_plan([0] * 6, 0.9) if len(self.seen) > 1 else one_hot_plan([1] * 6, 0.99)
+
+    c = cfg("sim.erp_height=8")
+    pol = DepthPolicy()
+    rec = EpisodeRunner(PlaneSim(), pol, CGE(), c).run(make_episode(3))
+    assert rec["calls"] == 2 and all(s is not None and s[0] == (8, 16) for s in pol.seen)
+    # rendered at the state of each call (PlaneSim's fake range is 2 + x)
+    assert pol.seen[0][1] == pytest.approx(2.0 + rec["positions"][0][0])
+    assert pol.seen[1][1] == pytest.approx(2.0 + rec["positions"][6][0])
+    other = LookingPolicy()
+    EpisodeRunner(PlaneSim(), other, CGE(), c).run(make_episode(3))  # RGB policies: no depth

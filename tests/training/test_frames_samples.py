@@ -125,3 +125,33 @@ def test_default_history_rule():
     got = default_history_indices(150, 10, 100)
     assert len(got) == 10 and got[0] == 50 and got[-1] == 149
     assert FrameKey("a/b.glb", "1", 3, (8, 4)).relpath().as_posix() == "a__b.glb/1/erp-8x4/00003.png"
+
+
+class DepthSim(FakeSim):
+    def render_erp(self, height=None, *, depth=False, state=None):
+        obs = super().render_erp(height, depth=depth, state=state)
+        if depth:
+            h = height or 16
+            d = np.full((h, 2 * h), 1.0 + state.position[0], np.float32)
+            d[0, 0] = np.inf
+            return Observation(obs.rgb, d)
+        return obs
+
+
+def test_depth_encoder_caches_16bit_range_frames_for_the_current_state(tmp_path):
+    from panovln_cli.training.samples import depth_key
+
+    cfg = _cfg(**{"policy.geometry.encoder": "depth", "policy.geometry.input_size": "[32,16]"})
+    ep = _episode()
+    samples = build_samples([ep], cfg)
+    keys = all_frame_keys(samples, cfg)
+    dkeys = [k for k in keys if k.mode == "depth"]
+    assert len(dkeys) == len(samples) and all(k.size == (32, 16) for k in dkeys)
+    assert depth_key(samples[0], _cfg()) is None  # no depth frames without the depth encoder
+    cache = FrameCache(tmp_path, cfg.sim)
+    cache.ensure(keys, {(ep.scene_id, ep.episode_id): ep}, sim=DepthSim())
+    item = TrainDataset(samples, cache, cfg)[[x.step for x in samples].index(3)]
+    d = item["depth"]
+    assert d.dtype == np.float32 and d.shape == (16, 32)
+    assert d[5, 5] == pytest.approx(1.5, abs=1e-3)  # x = 0.5 m at state 3, stored in millimetres
+    assert d.max() == pytest.approx(20.0, abs=1e-3)  # the inf ray is clamped to DEPTH_MAX_M

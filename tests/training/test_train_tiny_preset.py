@@ -17,6 +17,23 @@ def test_train_houses_are_disjoint_from_the_default_val_unseen_houses():
     assert episode_params(train) == episode_params(default)
 
 
+def test_val_dev_houses_are_disjoint_from_train_and_val_unseen_houses():
+    """Selection happens on val_dev: its houses come from a third seed stream, never trained or reported on."""
+    from panovln_cli.synthetic import POOL_VAL_DEV
+
+    train = load_config("smoke/train-tiny").config
+    default = load_config("base/cpu").config
+    assert default.bench.houses_val_dev == 3 and train.bench.houses_val_dev == 0
+    seeds = lambda cfg, n, pool: {house_params(cfg, i, pool)["seed"] for i in range(n)}  # noqa: E731
+    dev = seeds(default, default.bench.houses_val_dev, POOL_VAL_DEV)
+    assert len(dev) == 3
+    assert not dev & seeds(train, train.bench.houses_train, False)
+    assert not dev & seeds(default, default.bench.houses_val_unseen, True)
+    # a benchmark with another bench.seed shares no house with any of them
+    other = load_config("base/cpu", ["bench.seed=1"]).config
+    assert not seeds(other, 3, True) & (dev | seeds(train, 30, False) | seeds(default, 3, True))
+
+
 def test_train_tiny_recipe_values():
     c = load_config("smoke/train-tiny").config
     assert (c.policy.tiny, c.policy.horizon, c.policy.observation, c.data.sampling, c.data.stride) == \

@@ -82,6 +82,13 @@ class EpisodeRunner:
         self.render_s += time.perf_counter() - t0
         return obs.rgb
 
+    def render_depth(self, state: Any) -> np.ndarray:
+        """The range panorama at ``state`` (policies whose geometry encoder is ``depth``)."""
+        t0 = time.perf_counter()
+        obs = self.sim.render_erp(self.cfg.sim.erp_height, depth=True, state=state)
+        self.render_s += time.perf_counter() - t0
+        return obs.depth
+
     # -- one episode -----------------------------------------------------------------------------
     def _goal_target(self, episode: Any) -> Any:
         goals = [np.asarray(g.position, dtype=np.float64) for g in episode.goals]
@@ -111,13 +118,15 @@ class EpisodeRunner:
             history.renders += 1
         stopped = False
         call = 0
+        needs_depth = bool(getattr(policy, "needs_depth", False))
         while not stopped and len(actions) < self.max_steps:
             if policy.needs_observation or eager:
                 obs = history.frame(len(states) - 1)
             else:
                 obs = EMPTY_FRAME
             inp = PolicyInput(instruction=episode.instruction_text, step=len(actions), observation=obs,
-                              history=history, episode_id=str(episode.episode_id), state=states[-1])
+                              history=history, episode_id=str(episode.episode_id), state=states[-1],
+                              depth=self.render_depth(states[-1]) if needs_depth else None)
             t0 = time.perf_counter()
             plan = policy.plan(inp)
             latency = plan.latency_s if plan.latency_s > 0 else time.perf_counter() - t0

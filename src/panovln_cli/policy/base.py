@@ -62,6 +62,7 @@ class PolicyInput:
     history: FrameHistory  # includes the current frame as its last element
     episode_id: str = ""
     state: Any = None  # AgentState when a simulator is behind it (reference policies use it)
+    depth: np.ndarray | None = None  # current range panorama (H, W) float32 m, for policies with needs_depth
 
 
 @dataclass

@@ -7,6 +7,10 @@ pole crop) the way the encoder's own inference code does, and returns ``(B, C, h
 cells tile the sphere in ERP order (row 0 at the top, column 0 at lon = −π), ready for
 :func:`panovln_cli.policy.fusion.align_to_tokens`.
 
+``depth`` (CPU scale) is the simulator's rendered panoramic range through a fixed patch featuriser
+(:class:`DepthPatchEncoder`): the ground-truth upper bound of the depth-based encoders; it takes
+``(B, H, W)`` float32 range instead of RGB, and the trainable part is the fusion MLP ``f_ψ``.
+
 Encoders (the ablation of Table "spatial encoder"): ``panovggt`` (default; 2048-d, 37×74 — our
 implementation in :mod:`panovln_cli.policy.panovggt`, loading the official weights), and slots
 that import their upstream packages lazily: ``unik3d`` (``unik3d.models.UniK3D``, DINOv2 ViT-L/14
@@ -235,12 +239,65 @@ class DAPEncoder(GeometryEncoder):
         return outs[-1][0]  # (B, C, h, w)
 
 
+DEPTH_PATCH = 16  # pixels per depth patch (the tiny VLM's vision patch size)
+DEPTH_SUBCELLS = 4  # each patch is summarised by 4x4 mean log-ranges
+DEPTH_MAX_M = 20.0  # ranges beyond (and rays that hit nothing) are clamped here
+
+
+class DepthPatchEncoder(GeometryEncoder):
+    """Simulator range → per-patch features: the ``DEPTH_SUBCELLS²`` mean ``log1p(range)`` values of
+    each ``DEPTH_PATCH²`` patch plus a constant channel (so the fusion's RMSNorm keeps the absolute
+    range, not only the pattern). Parameter-free and frozen like the paper's encoders; the fusion
+    MLP after the 2×2 grouping is the trainable patch embedding."""
+
+    name = "depth"
+    patch_size = DEPTH_PATCH
+    needs_depth = True
+
+    def __init__(self, input_size):
+        super().__init__(input_size, DEPTH_SUBCELLS * DEPTH_SUBCELLS + 1, DEPTH_PATCH)
+
+    def preprocess(self, depth) -> torch.Tensor:
+        """float range ``(B, H, W)`` / ``(H, W)`` in metres → ``(B, 1, h, w)`` at ``input_size``."""
+        arr = depth.detach().cpu().numpy() if torch.is_tensor(depth) else np.asarray(depth)
+        if arr.ndim == 2:
+            arr = arr[None]
+        if arr.ndim != 3 or not np.issubdtype(arr.dtype, np.floating):
+            raise DataError(f"the depth encoder takes float range panoramas (B, H, W), got {arr.dtype} {arr.shape}",
+                            where="depth encoder input", fix="pass the simulator's ERP depth (render depth=True)")
+        imgs = [depth_input(a, self.input_size) for a in arr]
+        return torch.from_numpy(np.stack(imgs))[:, None]
+
+    def forward_features(self, images):
+        x = torch.log1p(images.float())
+        cell = DEPTH_PATCH // DEPTH_SUBCELLS
+        x = torch.nn.functional.avg_pool2d(x, cell)  # (B, 1, h·s, w·s)
+        b, _, hs, ws = x.shape
+        s = DEPTH_SUBCELLS
+        x = x.view(b, hs // s, s, ws // s, s).permute(0, 2, 4, 1, 3).reshape(b, s * s, hs // s, ws // s)
+        return torch.cat([x, torch.ones_like(x[:, :1])], dim=1)
+
+
+def depth_input(depth: np.ndarray, size) -> np.ndarray:
+    """One range panorama (H, W) → float32 (h, w) at ``size`` = (W, H), clamped to [0, DEPTH_MAX_M]."""
+    import cv2
+
+    d = np.nan_to_num(np.asarray(depth, dtype=np.float32), nan=DEPTH_MAX_M, posinf=DEPTH_MAX_M)
+    d = np.clip(d, 0.0, DEPTH_MAX_M)
+    w, h = int(size[0]), int(size[1])
+    if d.shape != (h, w):
+        d = cv2.resize(d, (w, h), interpolation=cv2.INTER_AREA)
+    return np.ascontiguousarray(d, dtype=np.float32)
+
+
 def build_geometry_encoder(geom_cfg, device=None, dtype=None) -> GeometryEncoder | None:
     """The frozen encoder named by ``policy.geometry.encoder`` (``None`` for ``none``)."""
     name = geom_cfg.encoder
     if name == "none":
         return None
     w, h = geom_cfg.input_size
+    if name == "depth":
+        return DepthPatchEncoder((w, h)).freeze()
     if name == "panovggt":
         cfg = (PanoVGGTConfig.tiny() if geom_cfg.tiny else PanoVGGTConfig()).with_image_size(h, w)
         if w % cfg.patch_size or h % cfg.patch_size:
@@ -268,5 +325,5 @@ def build_geometry_encoder(geom_cfg, device=None, dtype=None) -> GeometryEncoder
         enc = DAPEncoder((w // 16 * 16, h // 16 * 16), geom_cfg.checkpoint, geom_cfg.code_dir)
     else:
         raise ConfigError(f"unknown geometry encoder '{name}'", where="policy.geometry.encoder",
-                          fix="one of panovggt, unik3d, da2, dap, none")
+                          fix="one of panovggt, unik3d, da2, dap, depth, none")
     return enc.to(device=device, dtype=dtype).freeze()

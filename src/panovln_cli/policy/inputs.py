@@ -96,9 +96,21 @@ def lat_range(cfg: Any, current: bool = True) -> tuple[float, float]:
     return erp.cropped_lat_range(int(size[1]), cfg.pole_crop_deg)
 
 
-def geometry_image(img: np.ndarray, geometry_cfg: Any) -> np.ndarray:
-    """The geometry encoder's input: the full panorama resized to ``geometry.input_size`` (W, H)."""
+def geometry_image(img: np.ndarray, geometry_cfg: Any, depth: np.ndarray | None = None) -> np.ndarray:
+    """The geometry encoder's input: the full panorama resized to ``geometry.input_size`` (W, H) —
+    the RGB one, or for ``encoder: depth`` the range panorama ``depth`` (float32 metres)."""
     w, h = geometry_cfg.input_size
+    if geometry_cfg.encoder == "depth":
+        from .geometry import depth_input
+
+        if depth is None:
+            raise DataError("the depth geometry encoder needs the current depth panorama, none was given",
+                            where="policy.geometry.encoder",
+                            fix="evaluate in a simulator (it renders depth for this policy); an RGB-only source "
+                                "such as the robot camera needs an RGB encoder (panovggt)")
+        if depth.ndim != 2 or depth.shape[1] != 2 * depth.shape[0]:
+            raise DataError(f"the depth panorama must be (H, 2H), got {depth.shape}", where="current depth")
+        return depth_input(depth, (int(w), int(h)))
     return erp.resize(_check_rgb(img, "current observation"), int(w), int(h))
 
 
@@ -216,7 +228,7 @@ def build_call_inputs(backbone: Any, cfg: Any, instruction: str, current: np.nda
                       history: Sequence[np.ndarray], history_idx: Sequence[int],
                       processed_history: Sequence[ProcessedImage | None] | None = None,
                       history_grids: Sequence[tuple[int, int, int]] | None = None,
-                      geometry_cfg: Any = None) -> CallInputs:
+                      geometry_cfg: Any = None, depth: np.ndarray | None = None) -> CallInputs:
     """Prompt + images of one call (``backbone``: a Backbone or its picklable ``input_side()``).
     ``history`` are raw frames (or None where ``history_grids``
     gives a cached frame's grid, so it is not processed again)."""
@@ -246,7 +258,7 @@ def build_call_inputs(backbone: Any, cfg: Any, instruction: str, current: np.nda
     top, bottom = (None, None) if perspective else lat_range(cfg, current=True)
     geo = None
     if geometry_cfg is not None and not perspective:
-        geo = geometry_image(current, geometry_cfg)
+        geo = geometry_image(current, geometry_cfg, depth)
     return CallInputs(ids, mask, mm, torch.tensor(grids, dtype=torch.long), hist_proc + [cur],
                       list(history_idx), cur.rows, cur.cols, top, bottom, geo, text)
 
@@ -256,7 +268,8 @@ def build_call_inputs(backbone: Any, cfg: Any, instruction: str, current: np.nda
 
 def build_training_example(backbone: Any, cfg: Any, instruction: str, current: np.ndarray,
                            history: Sequence[np.ndarray], target: Sequence[str],
-                           vocab: Any = None, geometry_cfg: Any = None) -> dict[str, Any]:
+                           vocab: Any = None, geometry_cfg: Any = None,
+                           depth: np.ndarray | None = None) -> dict[str, Any]:
     """One teacher-forcing example (Eq. 1): chat prompt + images + the target ``"w1 w2 … wH"``.
 
     ``labels`` are ``-100`` everywhere except the action-word tokens. The answer's token ids are
@@ -274,7 +287,7 @@ def build_training_example(backbone: Any, cfg: Any, instruction: str, current: n
                         where="training sample", fix="pad targets with stop to H (actions.pad_with_stop)")
     vocab = vocab or ActionVocabulary.from_tokenizer(backbone.tokenizer)
     call = build_call_inputs(backbone, cfg, instruction, current, history, list(range(len(history))),
-                             geometry_cfg=geometry_cfg)
+                             geometry_cfg=geometry_cfg, depth=depth)
     answer: list[int] = []
     for i, w in enumerate(target):
         answer += vocab.word_ids(w, i)

@@ -177,6 +177,12 @@ class PanoVLNPolicy:
             "backbone_source": net.backbone.source,
         })
 
+    @property
+    def needs_depth(self) -> bool:
+        """Whether a call needs ``PolicyInput.depth`` (the ``depth`` geometry encoder)."""
+        return bool(self.network.uses_geometry and self.cfg.geometry.encoder == "depth"
+                    and self.cfg.observation != "perspective")
+
     # ------------------------------------------------------------------ the Policy protocol
     def reset(self, episode: Any = None, sim: Any = None) -> None:
         self.cache.reset(episode)
@@ -209,7 +215,7 @@ class PanoVLNPolicy:
         frames = [None if c is not None else inp.history.frame(i) for i, c in zip(hidx, cached)]
         call = build_call_inputs(net.backbone, cfg, inp.instruction, inp.observation, frames, hidx,
                                  history_grids=[c.grid_thw if c is not None else None for c in cached],
-                                 geometry_cfg=cfg.geometry if net.uses_geometry else None)
+                                 geometry_cfg=cfg.geometry if net.uses_geometry else None, depth=inp.depth)
         t1 = time.perf_counter()
         with torch.inference_mode():
             todo = [p for p in call.images if p is not None]

@@ -76,6 +76,11 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
             episodes = load_training_episodes(cfg)
     if samples is None:
         samples = build_samples(episodes, cfg)
+        if cfg.train.recovery_rollouts > 0:
+            from .recovery import load_or_build_recovery
+
+            rec_eps, rec_samples = load_or_build_recovery(cfg, episodes, out, dist, progress)
+            episodes, samples = list(episodes) + rec_eps, list(samples) + rec_samples
     cache_dir = Path(cfg.train.frame_cache_dir) if cfg.train.frame_cache_dir else out / "frames"
     cache = FrameCache(cache_dir, cfg.sim, perspective_hfov_deg=cfg.policy.perspective_hfov_deg)
     by_key = {(e.scene_id, str(e.episode_id)): e for e in episodes}

@@ -62,7 +62,8 @@ class Collator:
         from ..policy.inputs import build_training_example
 
         return build_training_example(self.view, self.cfg, item["instruction"], item["current"], item["history"],
-                                      item["target"], vocab=self.vocab, geometry_cfg=self.geometry_cfg)
+                                      item["target"], vocab=self.vocab, geometry_cfg=self.geometry_cfg,
+                                      depth=item.get("depth"))
 
     def __call__(self, items: Sequence[dict[str, Any]]) -> dict[str, Any]:
         from ..policy.inputs import collate_training

@@ -71,6 +71,10 @@ class MixedPolicy:
         self.total_calls = 0
         self.expert_calls = 0
 
+    @property
+    def needs_depth(self) -> bool:
+        return bool(getattr(self.learner, "needs_depth", False))
+
     def reset(self, episode: Any = None, sim: Any = None) -> None:
         self.sim = sim
         self.goal = np.asarray(episode.goal_position, dtype=np.float64) if episode is not None else None
@@ -88,27 +92,30 @@ class MixedPolicy:
         return self.learner.plan(inp)
 
 
-def pseudo_episode(episode: Any, record: dict, round_: int) -> Any:
+def pseudo_episode(episode: Any, record: dict, round_: int, tag: str = "dagger") -> Any:
     """The visited trajectory as an episode (actions/locations/headings) for the frame cache."""
     from dataclasses import replace
 
     from ..erp import quat_to_heading
 
-    eid = f"{episode.episode_id}@dagger{round_}"
+    eid = f"{episode.episode_id}@{tag}{round_}"
     extra = dict(episode.extra)
     extra[HEADINGS_KEY] = [float(quat_to_heading(r)) for r in record["rotations"]]
     return replace(episode, episode_id=eid, gt_actions=[int(a) for a in record["actions"]] or [STOP],
                    gt_locations=[np.asarray(p, dtype=np.float64) for p in record["positions"]], extra=extra)
 
 
-def label_rollout(sim: Any, episode: Any, record: dict, cfg: Any, round_: int) -> tuple[Any, list[TrainSample]]:
-    """Samples of one visited trajectory, labelled with the expert's next H actions."""
+def label_rollout(sim: Any, episode: Any, record: dict, cfg: Any, round_: int,
+                  source: str = "dagger", extra_states: list[int] | None = None) -> tuple[Any, list[TrainSample]]:
+    """Samples of one visited trajectory, labelled with the expert's next H actions (at the data
+    sampling rule's states, plus ``extra_states``)."""
     from ..sim.base import AgentState
 
-    ep = pseudo_episode(episode, record, round_)
+    ep = pseudo_episode(episode, record, round_, tag=source)
     acts = list(ep.gt_actions)
     n_states = len(record["positions"])
-    states = [t for t in select_states_from_config(acts, cfg.data, key=ep.episode_id) if t < n_states]
+    chosen = set(select_states_from_config(acts, cfg.data, key=ep.episode_id)) | set(extra_states or ())
+    states = sorted(t for t in chosen if 0 <= t < n_states)
     goal = np.asarray(episode.goal_position, dtype=np.float64)
     fp = trajectory_fingerprint(ep, cfg.sim)
     out = []
@@ -120,7 +127,7 @@ def label_rollout(sim: Any, episode: Any, record: dict, cfg: Any, round_: int) -
                                step=int(t), target=tuple(target),
                                history=tuple(history_indices(t, cfg.policy.history_max_frames,
                                                              cfg.policy.history_window, cfg.policy.history_sampling)),
-                               source="dagger", trajectory=fp))
+                               source=source, trajectory=fp))
     return ep, out
 
 
@@ -172,7 +179,7 @@ def run_dagger(cfg: Any, out: Path, dist: DistInfo, *, episodes: list[Any], samp
 
     from .samples import subset_episodes
 
-    pool = [e for e in episodes if e.gt_actions]
+    pool = [e for e in episodes if e.gt_actions and "@" not in str(e.episode_id)]  # not recovery roll-outs
     if cfg.train.dagger_episodes is not None and cfg.train.dagger_episodes < len(pool):
         # a seeded subset over all houses (file order groups episodes by house)
         pool = subset_episodes(pool, cfg.train.dagger_episodes, int(cfg.train.seed), "train.dagger_episodes")

@@ -1,7 +1,7 @@
 """A map-style dataset over :class:`TrainSample` reading frames from the on-disk cache.
 
 An item is ``{"instruction", "current" (RGB uint8), "history" ([RGB uint8] oldest first),
-"target" ([H words]), "episode_id", "step"}``; the collator turns a list of items into model
+"target" ([H words]), "episode_id", "step"}`` (+ ``"depth"``, float32 range, for the depth encoder); the collator turns a list of items into model
 inputs through the policy's training-input builder. Items depend only on the index (no RNG),
 which keeps data order, resume and DDP sharding deterministic.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from .frames import FrameCache
-from .samples import TrainSample, frame_keys
+from .samples import TrainSample, depth_key, frame_keys
 
 
 class TrainDataset:
@@ -26,9 +26,13 @@ class TrainDataset:
     def __getitem__(self, index: int) -> dict[str, Any]:
         s = self.samples[index]
         cur_key, hist_keys = frame_keys(s, self.cfg)
-        return {"instruction": s.instruction, "current": self.cache.load(cur_key),
+        item = {"instruction": s.instruction, "current": self.cache.load(cur_key),
                 "history": [self.cache.load(k) for k in hist_keys], "target": s.target_words,
                 "episode_id": s.episode_id, "step": s.step}
+        dkey = depth_key(s, self.cfg)
+        if dkey is not None:
+            item["depth"] = self.cache.load(dkey)
+        return item
 
 
 class InMemoryDataset:

@@ -37,7 +37,7 @@ class FrameKey:
     episode_id: str
     step: int
     size: tuple[int, int]  # (W, H)
-    mode: str = "erp"  # "erp" | "perspective"
+    mode: str = "erp"  # "erp" | "perspective" | "depth" (range ERP at the depth encoder's size, 16-bit mm PNG)
     trajectory: str = ""  # fingerprint of the trajectory (trajectory_fingerprint): a rebuilt dataset
     #                      with the same episode ids never reads stale frames
 
@@ -130,6 +130,28 @@ def decode_png(data: bytes) -> np.ndarray:
     return np.ascontiguousarray(img[..., ::-1])
 
 
+DEPTH_PNG_SCALE = 1000.0  # depth frames: uint16 millimetres (max 65.5 m; the depth encoder clamps at 20 m)
+
+
+def encode_depth_png(depth: np.ndarray) -> bytes:
+    import cv2
+
+    mm = np.clip(np.nan_to_num(depth, nan=0.0, posinf=65.535) * DEPTH_PNG_SCALE, 0, 65535).astype(np.uint16)
+    ok, buf = cv2.imencode(".png", mm, [cv2.IMWRITE_PNG_COMPRESSION, 1])
+    if not ok:
+        raise DataError("PNG encoding failed", where="frame cache")
+    return buf.tobytes()
+
+
+def decode_depth_png(data: bytes) -> np.ndarray:
+    import cv2
+
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    if img is None or img.dtype != np.uint16:
+        raise DataError("corrupt cached depth frame", where="frame cache", fix="delete the file; it is re-rendered")
+    return img.astype(np.float32) / DEPTH_PNG_SCALE
+
+
 class FrameCache:
     def __init__(self, root: str | Path, sim_cfg: Any, *, perspective_hfov_deg: float = 90.0):
         self.root = Path(root)
@@ -145,7 +167,8 @@ class FrameCache:
     def load(self, key: FrameKey) -> np.ndarray:
         p = self.path(key)
         try:
-            return decode_png(p.read_bytes())
+            data = p.read_bytes()
+            return decode_depth_png(data) if key.mode == "depth" else decode_png(data)
         except FileNotFoundError:
             raise DataError(f"frame {key.relpath()} is not cached", where=str(self.root),
                             fix="run the render pre-pass (FrameCache.ensure) before training") from None
@@ -155,6 +178,11 @@ class FrameCache:
         from ..sim.base import AgentState
 
         state = AgentState.from_heading(position, heading)
+        if mode == "depth":
+            from ..policy.geometry import depth_input
+
+            obs = sim.render_erp(self.sim_cfg.erp_height, depth=True, state=state)
+            return depth_input(obs.depth, size)
         if mode == "perspective":
             obs = sim.render_perspective(self.hfov, self.sim_cfg.perspective_width,
                                          self.sim_cfg.perspective_height, depth=False, state=state)
@@ -205,10 +233,10 @@ class FrameCache:
                     if not 0 <= k.step < len(poses):
                         raise DataError(f"episode {e} has no state {k.step}", where="training samples")
                     pos, head = poses[k.step]
-                    rgb = self.render(cur, pos, head, k.size, k.mode)
+                    img = self.render(cur, pos, head, k.size, k.mode)
                     p = self.path(k)
                     p.parent.mkdir(parents=True, exist_ok=True)
-                    atomic_write_bytes(p, encode_png(rgb))
+                    atomic_write_bytes(p, encode_depth_png(img) if k.mode == "depth" else encode_png(img))
                     done += 1
                     if progress:
                         progress(done, total, f"render: {ep.scene_id}")

@@ -110,12 +110,23 @@ def frame_keys(sample: TrainSample, cfg: Any) -> tuple[FrameKey, list[FrameKey]]
             [FrameKey(sample.scene_id, sample.episode_id, i, hist, mode, sample.trajectory) for i in sample.history])
 
 
+def depth_key(sample: TrainSample, cfg: Any) -> FrameKey | None:
+    """The current range panorama of a sample, when the geometry encoder is ``depth`` (else None)."""
+    g = cfg.policy.geometry
+    if g.encoder != "depth" or cfg.policy.observation == "perspective":
+        return None
+    return FrameKey(sample.scene_id, sample.episode_id, sample.step, tuple(g.input_size), "depth", sample.trajectory)
+
+
 def all_frame_keys(samples: Iterable[TrainSample], cfg: Any) -> list[FrameKey]:
     keys: set[FrameKey] = set()
     for s in samples:
         c, h = frame_keys(s, cfg)
         keys.add(c)
         keys.update(h)
+        d = depth_key(s, cfg)
+        if d is not None:
+            keys.add(d)
     return sorted(keys, key=lambda k: (k.scene_id, k.episode_id, k.step, k.size))
 
 

@@ -32,10 +32,13 @@ class BenchConfig(Section):
     seed: int = 0
     houses_train: int = Field(6, ge=1, description="houses of the train and val_seen splits")
     houses_val_unseen: int = Field(3, ge=1, description="held-out houses of the val_unseen split")
+    houses_val_dev: int = Field(3, ge=0, description="held-out houses of the val_dev split (a third seed "
+                                "stream): select checkpoints and settings on val_dev, report val_unseen")
     episodes_per_house: int = Field(20, ge=1, description="train episodes per train house")
     val_seen_per_house: int = Field(4, ge=0, description="val_seen episodes per train house")
     val_unseen_per_house: int | None = Field(
-        None, ge=1, description="val_unseen episodes per held-out house (default: episodes_per_house)")
+        None, ge=1, description="val_unseen (and val_dev) episodes per held-out house (default: "
+        "episodes_per_house)")
     min_geodesic_m: float = Field(SYNTHETIC_MIN_GEODESIC_M, gt=0)
     max_geodesic_m: float = Field(SYNTHETIC_MAX_GEODESIC_M, gt=0)
     min_house_area_m2: float = Field(60.0, ge=10)

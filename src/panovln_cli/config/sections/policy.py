@@ -28,7 +28,9 @@ PERSPECTIVE_HISTORY_SIZE = (320, 240)
 
 
 class GeometryConfig(Section):
-    encoder: Literal["panovggt", "unik3d", "da2", "dap", "none"] = "panovggt"
+    encoder: Literal["panovggt", "unik3d", "da2", "dap", "depth", "none"] = Field(
+        "panovggt", description="frozen geometry encoder; 'depth' = the simulator's rendered range through a "
+        "fixed patch featuriser (CPU-scale upper bound; simulators only, a robot's RGB camera gives no depth)")
     checkpoint: str | None = Field(None, description="local model.pt or hub id of the encoder")
     tiny: bool = False
     input_size: tuple[int, int] = GEOMETRY_INPUT_SIZE

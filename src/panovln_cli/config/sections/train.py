@@ -49,6 +49,11 @@ class TrainConfig(Section):
     frame_cache_dir: str | None = Field(None, description="rendered-frame cache (default: OUT/frames)")
     max_episodes: int | None = Field(None, ge=1, description="use only the first N training episodes")
     history_seed: int = Field(0, description="seed of per-sample history-frame sampling")
+    recovery_rollouts: int = Field(0, ge=0, description="DART-style recovery data: noisy expert roll-outs per "
+                                   "training episode, labelled by the expert (training/recovery.py); 0 = off")
+    recovery_noise: float = Field(0.08, ge=0, lt=1, description="per-step probability of starting a burst of "
+                                  "random moves in a recovery roll-out")
+    recovery_burst: int = Field(6, ge=1, description="longest burst of random moves (uniform 1..N)")
     dagger_rounds: int = Field(0, ge=0)
     dagger_beta: list[float] = Field(default_factory=lambda: [0.5])
     dagger_episodes: int | None = Field(None, ge=1, description="roll out this many training episodes per "

@@ -1,0 +1,147 @@
+"""Recovery states (DART-style noise injection): expert roll-outs perturbed by bursts of random actions.
+
+Behaviour cloning only sees states on the expert's path; a learned policy that drifts (faces a
+wall, overshoots a door) reaches states with no label and stays there. Here each training
+episode is rolled out ``train.recovery_rollouts`` times by the shortest-path expert, but at every
+step, with probability ``train.recovery_noise``, a burst of 1 … ``train.recovery_burst`` random
+moves (forward / left / right with probabilities ``RANDOM_MOVE_P``) is executed instead; after a
+burst the expert replans from where the agent is. The visited states are labelled like DAgger's
+(``dagger.label_rollout``: the expert's next H actions from that state toward the goal), at the
+data sampling rule's states plus the state right after every burst (the recovery decision).
+
+No policy is involved, so this is cheap: simulator steps and the follower only. Every draw is
+seeded by (``train.seed``, episode, roll-out). Pseudo-episodes are named ``ID@recoveryK``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+
+from ..policy.actions import FORWARD, LEFT, RIGHT, STOP
+from ..sampling import stable_seed
+from .dagger import label_rollout
+from .samples import SCENES_DIR_KEY, TrainSample
+
+RANDOM_MOVES = (FORWARD, LEFT, RIGHT)
+RANDOM_MOVE_P = (0.5, 0.25, 0.25)  # forward-heavy: bursts drive into walls and past doors
+SOURCE = "recovery"
+
+
+def noisy_expert_rollout(sim: Any, episode: Any, rng: np.random.Generator, *, noise: float, burst: int,
+                         max_steps: int) -> tuple[dict, list[int]]:
+    """One perturbed expert roll-out: ``{"actions", "positions", "rotations"}`` (positions and
+    rotations after reset and after every action) and the states that end a burst."""
+    from ..sim.follower import shortest_path_actions
+
+    goal = np.asarray(episode.goal_position, dtype=np.float64)
+    if sim.scene_id != episode.scene_id:
+        sim.load_scene(episode.scene_id)
+    state = sim.reset(episode.start_position, episode.start_rotation)
+    actions: list[int] = []
+    positions = [np.asarray(state.position, dtype=np.float64).tolist()]
+    rotations = [np.asarray(state.rotation, dtype=np.float64).tolist()]
+    after_burst: list[int] = []
+    plan: list[int] = []
+    left = 0  # random moves still to make in the current burst
+    while len(actions) < max_steps:
+        if left == 0 and rng.random() < noise:
+            left = int(rng.integers(1, burst + 1))
+        if left > 0:
+            a = int(rng.choice(RANDOM_MOVES, p=RANDOM_MOVE_P))
+            left -= 1
+            plan = []
+            if left == 0:
+                after_burst.append(len(actions) + 1)
+        else:
+            if not plan:
+                plan = [int(x) for x in shortest_path_actions(sim, state, goal,
+                                                              max_steps=max_steps - len(actions))[0]]
+                if not plan:
+                    plan = [STOP]
+            a = plan.pop(0)
+        res = sim.step(a)
+        state = res.state
+        actions.append(a)
+        positions.append(np.asarray(state.position, dtype=np.float64).tolist())
+        rotations.append(np.asarray(state.rotation, dtype=np.float64).tolist())
+        if a == STOP:
+            break
+    return {"actions": actions, "positions": positions, "rotations": rotations}, after_burst
+
+
+def recovery_samples(cfg: Any, episodes: list[Any], progress: Callable[[int, int, str], None] | None = None,
+                     rank: int = 0, world_size: int = 1) -> tuple[list[Any], list[TrainSample]]:
+    """Pseudo-episodes and labelled samples of ``train.recovery_rollouts`` noisy roll-outs per episode."""
+    from ..sim.base import make_simulator
+
+    t = cfg.train
+    n = int(t.recovery_rollouts)
+    pool = [e for e in episodes if e.gt_actions][rank::world_size]
+    if n <= 0 or not pool:
+        return [], []
+    new_eps: list[Any] = []
+    new_samples: list[TrainSample] = []
+    sims: dict[str, Any] = {}
+    total, done = len(pool) * n, 0
+    try:
+        for ep in pool:
+            d = str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir))
+            if d not in sims:
+                for old in sims.values():
+                    old.close()
+                sims.clear()
+                sims[d] = make_simulator(cfg.sim, scenes_dir=d)
+            sim = sims[d]
+            for k in range(1, n + 1):
+                rng = np.random.default_rng(stable_seed(int(t.seed), ("recovery", str(ep.episode_id), k)))
+                rec, after = noisy_expert_rollout(sim, ep, rng, noise=float(t.recovery_noise),
+                                                  burst=int(t.recovery_burst), max_steps=int(cfg.eval.max_steps))
+                pe, samples = label_rollout(sim, ep, rec, cfg, k, source=SOURCE, extra_states=after)
+                new_eps.append(pe)
+                new_samples.extend(samples)
+                done += 1
+                if progress:
+                    progress(done, total, "recovery roll-outs")
+    finally:
+        for s in sims.values():
+            s.close()
+    return new_eps, new_samples
+
+
+RECOVERY_FILE = "recovery.json"
+
+
+def load_or_build_recovery(cfg: Any, episodes: list[Any], out: Any, dist: Any,
+                           progress: Callable[[int, int, str], None] | None = None
+                           ) -> tuple[list[Any], list[TrainSample]]:
+    """The recovery roll-outs of this run: read from ``OUT/recovery.json`` when it was written with
+    the same settings (resume), else rolled out (rank 0) and written atomically; all ranks read it."""
+    from dataclasses import asdict
+    from pathlib import Path
+
+    from ..io import atomic_write_json, read_json
+    from .dagger import _rotations, _sample_from_json, pseudo_episode
+    from .distributed import barrier
+
+    t = cfg.train
+    key = {"rollouts": t.recovery_rollouts, "noise": t.recovery_noise, "burst": t.recovery_burst,
+           "seed": t.seed, "max_steps": cfg.eval.max_steps, "episodes": len(episodes),
+           "data": cfg.data.model_dump(mode="json"), "horizon": cfg.policy.horizon,
+           "history": [cfg.policy.history_max_frames, cfg.policy.history_window, cfg.policy.history_sampling]}
+    path = Path(out) / RECOVERY_FILE
+    doc = read_json(path) if path.is_file() else None
+    if dist.is_main and (doc is None or doc.get("key") != key):
+        new_eps, new_samples = recovery_samples(cfg, episodes, progress)
+        doc = {"key": key, "samples": [asdict(s) for s in new_samples],
+               "rollouts": [{"source_episode": e.episode_id.rsplit("@", 1)[0], "k": int(e.episode_id.rsplit(SOURCE, 1)[1]),
+                             "record": {"actions": e.gt_actions,
+                                        "positions": [list(map(float, p)) for p in e.gt_locations],
+                                        "rotations": _rotations(e)}} for e in new_eps]}
+        atomic_write_json(path, doc, indent=None)
+    barrier(dist)
+    doc = read_json(path)
+    by_id = {str(e.episode_id): e for e in episodes}
+    eps = [pseudo_episode(by_id[r["source_episode"]], r["record"], r["k"], tag=SOURCE) for r in doc["rollouts"]]
+    return eps, [_sample_from_json(s) for s in doc["samples"]]
