@@ -91,3 +91,23 @@ def test_other_backbones_cached_scores_match_reference(kind):
     v = ActionVocabulary.from_tokenizer(bb.tokenizer)
     res = greedy_decode(bb.model, prefill, v, 2)
     assert np.allclose(res.scores, sequence_word_scores(bb.model, prefill, v, res.actions), atol=1e-4)
+
+
+def test_one_policy_call_raises_no_deprecation_warning_on_the_installed_transformers():
+    """Decoding passes the KV cache under the name the installed transformers expects (``cache`` on 5.27+)."""
+    import warnings
+
+    import numpy as np
+
+    from panovln_cli.config import load_config
+    from panovln_cli.policy.base import ListHistory, PolicyInput, make_policy
+    from panovln_cli.policy.model import torch_threads
+
+    with torch_threads(1):
+        pol = make_policy("panovln", load_config("base/cpu").config)
+        frames = [np.zeros((120, 240, 3), np.uint8)] * 3
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", FutureWarning)
+            warnings.simplefilter("error", DeprecationWarning)
+            plan = pol.plan(PolicyInput("go to the kitchen", 2, frames[-1], ListHistory(frames), episode_id="w"))
+    assert len(plan.actions) == 18

@@ -103,3 +103,31 @@ def test_recovery_is_off_by_default_and_in_the_train_tiny_variants():
     assert load_config("smoke/train-tiny").config.train.recovery_rollouts == 0
     c = load_config("smoke/train-tiny-depth").config
     assert c.train.recovery_rollouts == 1 and c.policy.geometry.encoder == "depth"
+
+
+def test_recovery_shards_are_written_once_and_read_back_by_every_rank(monkeypatch, tmp_path):
+    import panovln_cli.sim.base as sim_base
+    import panovln_cli.sim.follower as follower
+
+    monkeypatch.setattr(follower, "shortest_path_actions", _expert)
+    monkeypatch.setattr(dagger, "expert_actions", lambda sim, state, goal, h: [FORWARD] * h)
+    calls = []
+    monkeypatch.setattr(sim_base, "make_simulator", lambda cfg, scenes_dir=None: calls.append(1) or LineSim())
+    cfg = load_config("smoke/train-tiny-recovery", ["policy.horizon=4", "train.recovery_noise=0.3"]).config
+    eps = [_ep(), Episode(**{**_ep().__dict__, "episode_id": "10"})]
+    for r in range(2):
+        recovery.write_recovery_shard(cfg, eps, tmp_path, r, 2)
+    n = len(calls)
+    recovery.write_recovery_shard(cfg, eps, tmp_path, 0, 2)  # current: not rolled out again
+    assert len(calls) == n
+    pe, samples = recovery.read_recovery(cfg, eps, tmp_path, 2)
+    assert sorted(e.episode_id for e in pe) == ["10@recovery1", "9@recovery1"]
+    one, one_samples = recovery.recovery_samples(cfg, eps)
+    assert sorted(map(str, samples)) == sorted(map(str, one_samples))  # sharding changes nothing
+    other = load_config("smoke/train-tiny-recovery", ["policy.horizon=4", "train.recovery_noise=0.2"]).config
+    import pytest
+
+    from panovln_cli.errors import DataError
+
+    with pytest.raises(DataError, match="other settings"):
+        recovery.read_recovery(other, eps, tmp_path, 2)

@@ -1,12 +1,16 @@
-"""``panovln train``: fine-tune the policy on H-action targets (Eq. 1); torchrun; DAgger rounds."""
+"""``panovln train``: fine-tune the policy on H-action targets (Eq. 1); torchrun; DAgger rounds;
+``--geometry-pretrain``: pretrain the tiny PanoVGGT geometry encoder on synthetic RGB → range panoramas."""
 
 from __future__ import annotations
+
+from contextlib import contextmanager
 
 import click
 
 from .common import command_line, config_options, load
 
 DEFAULT_PRESET = "smoke/train-tiny"
+GEOMETRY_PRESET = "smoke/pretrain-panovggt-tiny"  # the default config of --geometry-pretrain
 
 
 def _child_args(config, overrides, out, resume, dagger, max_steps, horizon, observation, sampling) -> list[str]:
@@ -48,15 +52,34 @@ def _child_args(config, overrides, out, resume, dagger, max_steps, horizon, obse
 @click.option("--nnodes", type=click.IntRange(1), default=1, show_default=True, help="number of nodes (torchrun)")
 @click.option("--node-rank", type=click.IntRange(0), default=0, show_default=True, help="this node's rank")
 @click.option("--rdzv-endpoint", default=None, metavar="HOST:PORT", help="rendezvous endpoint (multi-node)")
-def train(config, overrides, out, resume, dagger, max_steps, horizon, observation, sampling,
-          nproc_per_node, nnodes, node_rank, rdzv_endpoint) -> None:
+@click.option("--geometry-pretrain", is_flag=True,
+              help="instead of the policy, pretrain the tiny PanoVGGT geometry encoder on synthetic RGB -> range "
+                   f"panoramas (geometry_pretrain.*; default preset {GEOMETRY_PRESET}; --max-steps sets "
+                   "geometry_pretrain.steps; --out defaults to geometry_pretrain.out)")
+@click.pass_context
+def train(ctx, config, overrides, out, resume, dagger, max_steps, horizon, observation, sampling,
+          nproc_per_node, nnodes, node_rank, rdzv_endpoint, geometry_pretrain) -> None:
     """Fine-tune the policy on action sequences (teacher forcing, Eq. 1).
 
     \b
     panovln train -c smoke/train-tiny --out runs/tiny
     panovln train -c tables/train-r2r-rxr --out runs/main --nproc-per-node 8
     torchrun --nproc-per-node 8 -m panovln_cli train -c tables/train-r2r-rxr --out runs/main
+    panovln train --geometry-pretrain --out runs/panovggt-tiny-depth
     """
+    if geometry_pretrain:
+        bad = [f for f, v in (("--dagger", dagger), ("--horizon", horizon), ("--observation", observation),
+                              ("--sampling", sampling), ("--nproc-per-node", nproc_per_node)) if v is not None]
+        if bad or nnodes > 1:
+            raise click.UsageError(f"--geometry-pretrain runs on one process and trains no policy: drop "
+                                   f"{', '.join(bad or ['--nnodes'])}")
+        from click.core import ParameterSource
+
+        if ctx.get_parameter_source("config") == ParameterSource.DEFAULT:
+            config = GEOMETRY_PRESET
+        loaded = load(config, overrides, extra=[f"geometry_pretrain.steps={max_steps}"] if max_steps else [])
+        _run_geometry_pretrain(loaded, out, resume)
+        return
     extra = []
     if max_steps is not None:
         extra.append(f"train.max_steps={max_steps}")
@@ -88,18 +111,15 @@ def train(config, overrides, out, resume, dagger, max_steps, horizon, observatio
     _run(loaded, out, resume)
 
 
-def _run(loaded, out, resume) -> None:
-    from pathlib import Path
+@contextmanager
+def _phase_bars(enabled: bool = True):
+    """A ``progress(done, total, "phase: info")`` callback: one console bar per phase."""
+    from ..console import progress
 
-    from ..console import console, progress, stdout
-    from ..training.api import default_out, run_training
-
-    out_dir = Path(out) if out else default_out(loaded.config)
-    is_main = __import__("os").environ.get("RANK", "0") == "0"
     bars: dict = {}
 
     def cb(done: int, total: int, info: str) -> None:
-        if not is_main:
+        if not enabled:
             return
         phase = info.split(":", 1)[0] if ":" in info else "train"
         bar = bars.get(phase)
@@ -114,11 +134,23 @@ def _run(loaded, out, resume) -> None:
             bars.pop(phase, None)
 
     try:
-        result = run_training(loaded, out_dir, resume=resume, progress=cb, command=command_line(),
-                              announce=(console.print if is_main else None))
+        yield cb
     finally:
         for ctx, _, _ in list(bars.values()):
             ctx.__exit__(None, None, None)
+
+
+def _run(loaded, out, resume) -> None:
+    from pathlib import Path
+
+    from ..console import console, stdout
+    from ..training.api import default_out, run_training
+
+    out_dir = Path(out) if out else default_out(loaded.config)
+    is_main = __import__("os").environ.get("RANK", "0") == "0"
+    with _phase_bars(is_main) as cb:
+        result = run_training(loaded, out_dir, resume=resume, progress=cb, command=command_line(),
+                              announce=(console.print if is_main else None))
     if is_main:
         last = result.losses[-1] if result.losses else float("nan")
         first = result.losses[0] if result.losses else float("nan")
@@ -126,3 +158,23 @@ def _run(loaded, out, resume) -> None:
                      f"{result.samples_per_s:.2f} samples/s")
         if result.final_dir:
             stdout.print(f"checkpoint: {result.final_dir}")
+
+
+def _run_geometry_pretrain(loaded, out, resume) -> None:
+    from ..console import plain, stdout, table
+    from ..training.geometry_pretrain import run_geometry_pretrain
+
+    with _phase_bars() as cb:
+        res = run_geometry_pretrain(loaded, out, resume=resume, progress=cb, command=command_line())
+    m, v = res.metrics, res.metrics["val_dev"]
+    rows = [(name, f"{r['abs_rel']:.4f}", f"{r['rmse_m']:.3f}", f"{100 * r['delta1']:.1f}")
+            for name, r in (("model (val_dev)", v["model"]), ("row-median baseline", v.get("row_median")),
+                            ("constant-median baseline", v.get("constant_median")),
+                            ("model (train subset)", m["train_subset"]["model"])) if r]
+    stdout.print(table(f"depth on {v['samples']} val_dev panoramas of {len(v['houses'])} unseen houses",
+                       ["", "AbsRel", "RMSE (m)", "delta<1.25 (%)"], rows))
+    t = m["train"]
+    stdout.print(f"trained {t['steps']} steps on {t['samples']} panoramas of {t['houses']} houses; loss "
+                 f"{t['loss_first']:.4f} -> {t['loss_last']:.4f}; {m['wall_time_s']['total']:.0f} s")
+    plain(f"encoder: {res.weights}\nmetrics: {res.out / 'metrics.json'}\nuse it in the policy: "
+          + " ".join(f"--set {o}" for o in m["policy_overrides"]), err=False)

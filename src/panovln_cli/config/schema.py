@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from .sections import (BenchConfig, CgeConfig, DataConfig, EvalConfig, PolicyConfig, ReplayConfig,
-                       RobotConfig, SimConfig, TrainConfig)
+from .sections import (BenchConfig, CgeConfig, DataConfig, EvalConfig, GeometryPretrainConfig, PolicyConfig,
+                       ReplayConfig, RobotConfig, SimConfig, TrainConfig)
 from .sections._base import Section
 
-SECTIONS = ("sim", "bench", "policy", "cge", "train", "data", "eval", "robot", "replay")
+SECTIONS = ("sim", "bench", "policy", "cge", "train", "data", "eval", "robot", "replay", "geometry_pretrain")
 
 
 class PanovlnConfig(Section):
@@ -24,6 +24,7 @@ class PanovlnConfig(Section):
     eval: EvalConfig = Field(default_factory=EvalConfig)
     robot: RobotConfig = Field(default_factory=RobotConfig)
     replay: ReplayConfig = Field(default_factory=ReplayConfig)
+    geometry_pretrain: GeometryPretrainConfig = Field(default_factory=GeometryPretrainConfig)
 
     def to_yaml_dict(self) -> dict:
         return self.model_dump(mode="json")

@@ -40,7 +40,7 @@ log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]
 # config keys that may change between a run and its resumption (they do not change results)
 RESUME_FREE_KEYS = ("eval.workers", "bench.episodes", "sim.threads", "eval.fsync", "policy.device")
-RESUME_FREE_SECTIONS = ("train", "data", "robot", "replay")  # evaluation never reads them
+RESUME_FREE_SECTIONS = ("train", "data", "robot", "replay", "geometry_pretrain")  # evaluation never reads them
 CURRENT_CONFIG = ".config.workers.yaml"  # the config local workers load (this invocation's)
 SYNTHETIC_WAIT_S = 3600.0  # ranks > 0 wait this long for rank 0 to build the synthetic benchmark
 SYNTHETIC_HINT = "or evaluate on the embedded synthetic benchmark: panovln eval --bench synthetic --sim mesh"

@@ -81,13 +81,34 @@ def _log_softmax(logits) -> Any:
     return torch.log_softmax(logits.float(), dim=-1)
 
 
+_CACHE_KWARG: dict[type, str] = {}
+
+
+def cache_kwarg(model) -> str:
+    """The forward argument that takes the KV cache: ``cache`` since transformers 5.27 (which deprecates
+    ``past_key_values``, removal announced for 5.40), ``past_key_values`` before."""
+    cls = type(model)
+    if cls not in _CACHE_KWARG:
+        import inspect
+
+        params = inspect.signature(model.forward).parameters
+        _CACHE_KWARG[cls] = "cache" if "cache" in params else "past_key_values"
+    return _CACHE_KWARG[cls]
+
+
+def output_cache(out) -> Any:
+    """The KV cache of a forward's output (``cache`` or, on older transformers, ``past_key_values``)."""
+    c = getattr(out, "cache", None)
+    return c if c is not None else getattr(out, "past_key_values", None)
+
+
 def _step(model, tokens: tuple[int, ...], cache, device) -> tuple[Any, Any]:
     """Feed ``tokens`` after ``cache``; returns (log-probs at every fed position (n, V), cache)."""
     import torch
 
     ids = torch.tensor([list(tokens)], dtype=torch.long, device=device)
-    out = model(input_ids=ids, past_key_values=cache, use_cache=True)
-    return _log_softmax(out.logits[0]), out.past_key_values
+    out = model(input_ids=ids, use_cache=True, **{cache_kwarg(model): cache})
+    return _log_softmax(out.logits[0]), output_cache(out)
 
 
 def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int) -> DecodeResult:
@@ -99,7 +120,7 @@ def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, 
     with torch.inference_mode():
         out = model(**prefill, use_cache=True, logits_to_keep=1)
         next_logp = _log_softmax(out.logits[0, -1])
-        cache = out.past_key_values
+        cache = output_cache(out)
         t1 = time.perf_counter()
         forwards = 1
         actions: list[str] = []

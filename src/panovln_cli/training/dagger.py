@@ -48,7 +48,9 @@ def expert_actions(sim: Any, state: Any, goal: Any, horizon: int) -> list[int]:
     """The expert's next ``horizon`` actions from ``state`` (shortest path, stop-padded)."""
     from ..sim.follower import shortest_path_actions
 
-    acts, _ = shortest_path_actions(sim, state, goal)
+    # the follower's first H actions only depend on its first H steps: roll out H, not to the goal
+    # (at the step limit it appends a stop, which falls beyond the H kept)
+    acts, _ = shortest_path_actions(sim, state, goal, max_steps=horizon + 1)
     return pad_with_stop([int(a) for a in acts], horizon)
 
 

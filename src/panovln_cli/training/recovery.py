@@ -110,38 +110,73 @@ def recovery_samples(cfg: Any, episodes: list[Any], progress: Callable[[int, int
     return new_eps, new_samples
 
 
-RECOVERY_FILE = "recovery.json"
+RECOVERY_FILE = "recovery.rank{rank}.json"
+
+
+def recovery_key(cfg: Any, episodes: list[Any], world_size: int) -> dict[str, Any]:
+    """What the recovery roll-outs depend on (a file with another key is rolled out again)."""
+    t = cfg.train
+    return {"rollouts": t.recovery_rollouts, "noise": t.recovery_noise, "burst": t.recovery_burst,
+            "seed": t.seed, "max_steps": cfg.eval.max_steps, "episodes": len(episodes), "world_size": world_size,
+            "data": cfg.data.model_dump(mode="json"), "horizon": cfg.policy.horizon,
+            "history": [cfg.policy.history_max_frames, cfg.policy.history_window, cfg.policy.history_sampling]}
+
+
+def write_recovery_shard(cfg: Any, episodes: list[Any], out: Any, rank: int, world_size: int,
+                         progress: Callable[[int, int, str], None] | None = None) -> Any:
+    """Roll out this rank's share of the episodes into ``OUT/recovery.rankK.json`` (kept when current)."""
+    from dataclasses import asdict
+    from pathlib import Path
+
+    from ..io import atomic_write_json, read_json
+    from .dagger import _rotations
+
+    key = recovery_key(cfg, episodes, world_size)
+    path = Path(out) / RECOVERY_FILE.format(rank=rank)
+    if path.is_file() and read_json(path).get("key") == key:
+        return path
+    new_eps, new_samples = recovery_samples(cfg, episodes, progress, rank=rank, world_size=world_size)
+    doc = {"key": key, "samples": [asdict(s) for s in new_samples],
+           "rollouts": [{"source_episode": e.episode_id.rsplit("@", 1)[0],
+                         "k": int(e.episode_id.rsplit(SOURCE, 1)[1]),
+                         "record": {"actions": e.gt_actions,
+                                    "positions": [list(map(float, p)) for p in e.gt_locations],
+                                    "rotations": _rotations(e)}} for e in new_eps]}
+    atomic_write_json(path, doc, indent=None)
+    return path
+
+
+def read_recovery(cfg: Any, episodes: list[Any], out: Any, world_size: int) -> tuple[list[Any], list[TrainSample]]:
+    """Every rank's recovery roll-outs, in rank order, as pseudo-episodes and samples."""
+    from pathlib import Path
+
+    from ..errors import DataError
+    from ..io import read_json
+    from .dagger import _sample_from_json, pseudo_episode
+
+    key = recovery_key(cfg, episodes, world_size)
+    by_id = {str(e.episode_id): e for e in episodes}
+    eps: list[Any] = []
+    samples: list[TrainSample] = []
+    for r in range(world_size):
+        path = Path(out) / RECOVERY_FILE.format(rank=r)
+        doc = read_json(path) if path.is_file() else None
+        if doc is None or doc.get("key") != key:
+            raise DataError(f"recovery roll-outs {path} are missing or from other settings", where=str(path),
+                            fix="delete it; training rolls the recovery data out again")
+        eps += [pseudo_episode(by_id[x["source_episode"]], x["record"], x["k"], tag=SOURCE) for x in doc["rollouts"]]
+        samples += [_sample_from_json(x) for x in doc["samples"]]
+    return eps, samples
 
 
 def load_or_build_recovery(cfg: Any, episodes: list[Any], out: Any, dist: Any,
                            progress: Callable[[int, int, str], None] | None = None
                            ) -> tuple[list[Any], list[TrainSample]]:
-    """The recovery roll-outs of this run: read from ``OUT/recovery.json`` when it was written with
-    the same settings (resume), else rolled out (rank 0) and written atomically; all ranks read it."""
-    from dataclasses import asdict
-    from pathlib import Path
-
-    from ..io import atomic_write_json, read_json
-    from .dagger import _rotations, _sample_from_json, pseudo_episode
+    """The recovery roll-outs of this run: each rank rolls out its share into
+    ``OUT/recovery.rankK.json`` (reused on resume when written with the same settings), then every
+    rank reads all shards."""
     from .distributed import barrier
 
-    t = cfg.train
-    key = {"rollouts": t.recovery_rollouts, "noise": t.recovery_noise, "burst": t.recovery_burst,
-           "seed": t.seed, "max_steps": cfg.eval.max_steps, "episodes": len(episodes),
-           "data": cfg.data.model_dump(mode="json"), "horizon": cfg.policy.horizon,
-           "history": [cfg.policy.history_max_frames, cfg.policy.history_window, cfg.policy.history_sampling]}
-    path = Path(out) / RECOVERY_FILE
-    doc = read_json(path) if path.is_file() else None
-    if dist.is_main and (doc is None or doc.get("key") != key):
-        new_eps, new_samples = recovery_samples(cfg, episodes, progress)
-        doc = {"key": key, "samples": [asdict(s) for s in new_samples],
-               "rollouts": [{"source_episode": e.episode_id.rsplit("@", 1)[0], "k": int(e.episode_id.rsplit(SOURCE, 1)[1]),
-                             "record": {"actions": e.gt_actions,
-                                        "positions": [list(map(float, p)) for p in e.gt_locations],
-                                        "rotations": _rotations(e)}} for e in new_eps]}
-        atomic_write_json(path, doc, indent=None)
+    write_recovery_shard(cfg, episodes, out, dist.rank, dist.world_size, progress if dist.is_main else None)
     barrier(dist)
-    doc = read_json(path)
-    by_id = {str(e.episode_id): e for e in episodes}
-    eps = [pseudo_episode(by_id[r["source_episode"]], r["record"], r["k"], tag=SOURCE) for r in doc["rollouts"]]
-    return eps, [_sample_from_json(s) for s in doc["samples"]]
+    return read_recovery(cfg, episodes, out, dist.world_size)
