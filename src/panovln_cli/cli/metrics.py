@@ -27,8 +27,10 @@ def _write(out: str | None, fmt: str, text: str) -> None:
               help="DTW for nDTW/SDTW (default: the run's eval.dtw, exact)")
 @click.option("--realworld", is_flag=True, help="PATHS are robot TRIAL.jsonl logs (DESIGN §4.4)")
 @click.option("--strict", is_flag=True, help="exit 1 when recomputed metrics disagree with the run-time values")
+@click.option("--behaviour", is_flag=True,
+              help="also: SR/SPL with 95%% bootstrap intervals, stop rate/precision/recall, median collisions")
 @config_options()
-def metrics(paths, fmt, dtw, realworld, strict, config, overrides, out) -> None:
+def metrics(paths, fmt, dtw, realworld, strict, behaviour, config, overrides, out) -> None:
     """Recompute NE/OS/SR/SPL/nDTW/SDTW of eval RUN directories from their records alone
     (columns in the paper's order, runs side by side), or Time/Speed/Wait/Pauses/Calls/Latency of
     robot trials with --realworld.
@@ -98,6 +100,25 @@ def metrics(paths, fmt, dtw, realworld, strict, config, overrides, out) -> None:
         text = tables.render_runs(rows, fmt)
         click.echo(text, nl=False)
     _write(out, fmt, text)
+    if behaviour:
+        _print_behaviour(paths, cfg.eval.success_distance_m)
     if strict and disagree:
         raise SimulatorError(f"{disagree} run(s) disagree with their run-time metrics",
                              fix="see the warnings above; the records may have been edited")
+
+
+def _print_behaviour(paths, success_distance: float) -> None:
+    from ..console import stdout, table
+    from ..evaluation.records import read_records
+    from ..metrics.behaviour import behaviour_summary
+
+    cols = ["run", "episodes", "SR [95% CI]", "SPL [95% CI]", "stop %", "stop prec %", "stop rec %",
+            "median coll.", "steps", "exec/call"]
+    rows = []
+    for p in paths:
+        b = behaviour_summary(list(read_records(p).values()), success_distance)
+        rows.append([str(p), str(b.episodes), f"{b.SR:.1f} [{b.SR_lo:.1f}, {b.SR_hi:.1f}]",
+                     f"{b.SPL:.1f} [{b.SPL_lo:.1f}, {b.SPL_hi:.1f}]", f"{b.stop_rate:.0f}", f"{b.stop_precision:.0f}",
+                     f"{b.stop_recall:.0f}", "-" if b.median_collisions is None else f"{b.median_collisions:.0f}",
+                     f"{b.steps:.0f}", f"{b.exec_per_call:.1f}"])
+    stdout.print(table("Navigator behaviour", cols, rows))
