@@ -87,3 +87,27 @@ def test_installed_console_script():
     assert script.exists(), "install the package (pip install -e .) so the 'panovln' script exists"
     out = subprocess.run([str(script), "eval", "--set", "cge.budget=notanumber"], capture_output=True, text=True)
     assert out.returncode == 2 and "cge.budget" in out.stderr
+
+
+def test_third_party_progress_bars_and_warnings_are_quiet_without_debug(monkeypatch):
+    import warnings
+
+    import importlib
+
+    main_mod = importlib.import_module("panovln_cli.cli.main")
+
+    for k in main_mod.QUIET_ENV:
+        monkeypatch.delenv(k, raising=False)
+    monkeypatch.setenv("TRANSFORMERS_VERBOSITY", "info")  # the user's own setting wins
+    import transformers  # noqa: F401  (already imported: the function tells it directly)
+
+    with warnings.catch_warnings():
+        main_mod.quiet_third_party()
+        import os
+
+        assert os.environ["HF_HUB_DISABLE_PROGRESS_BARS"] == "1"
+        assert os.environ["TRANSFORMERS_VERBOSITY"] == "info"
+        from transformers.utils import logging as tlog
+
+        assert not tlog.is_progress_bar_enabled()
+    tlog.enable_progress_bar()

@@ -61,10 +61,32 @@ def _debug_requested(argv: list[str]) -> bool:
     return "--debug" in argv
 
 
+# third-party chatter kept out of our console unless --debug (set before transformers is imported;
+# the user's own settings win)
+QUIET_ENV = {"TRANSFORMERS_VERBOSITY": "error", "HF_HUB_DISABLE_PROGRESS_BARS": "1",
+             "TRANSFORMERS_NO_ADVISORY_WARNINGS": "1"}
+
+
+def quiet_third_party() -> None:
+    import os
+    import warnings
+
+    for k, v in QUIET_ENV.items():
+        os.environ.setdefault(k, v)
+    warnings.filterwarnings("ignore", category=FutureWarning, module=r"transformers(\..*)?")
+    if "transformers" in sys.modules:  # already imported (tests, embedding): tell it directly
+        from transformers.utils import logging as tlog
+
+        tlog.set_verbosity_error()
+        tlog.disable_progress_bar()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI and map every failure to one message and an exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = _debug_requested(argv)
+    if not debug:
+        quiet_third_party()
     try:
         cli.main(args=argv, prog_name="panovln", standalone_mode=False, obj={"argv": argv})
         return 0
