@@ -123,6 +123,10 @@ def _read_yaml(path: Path) -> dict:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
         raise ConfigError(f"invalid YAML: {exc}", where=str(path), fix="fix the YAML syntax") from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"the config file is not UTF-8 text ({exc.reason} at byte {exc.start})", where=str(path),
+                          fix="save it as UTF-8 (e.g. iconv -f latin1 -t utf-8), or point -c at the YAML preset "
+                              "you meant") from exc
     except OSError as exc:
         raise ConfigError(f"cannot read config: {exc}", where=str(path)) from exc
     if data is None:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, DataError, MissingDependencyError
@@ -336,6 +337,17 @@ def load_backbone(cfg, source: str | None = None) -> Backbone:
             raise MissingDependencyError("flash-attn", install="pip install flash-attn --no-build-isolation",
                                          purpose="policy.attn_implementation=flash_attention_2") from e
         raise
+    except (OSError, ValueError, RuntimeError) as e:  # missing, truncated or corrupt weights (SafetensorError)
+        raise DataError(f"cannot load the model weights from '{src}': {type(e).__name__}: {e}",
+                        where=str(Path(src) / "model.safetensors") if Path(src).is_dir() else src,
+                        fix="the checkpoint is incomplete or corrupt: copy it again or re-save it (training "
+                            "writes OUT/final and OUT/checkpoints/step-N atomically; pick another one)") from e
+    except Exception as e:
+        if type(e).__name__ != "SafetensorError":
+            raise
+        raise DataError(f"cannot read the model weights from '{src}': {e}",
+                        where=str(Path(src) / "model.safetensors") if Path(src).is_dir() else src,
+                        fix="the checkpoint is incomplete or corrupt: copy it again or re-save it") from e
     model = model.to(device).eval()
     from .processors import load_processor, set_pixel_limits
 
