@@ -102,3 +102,25 @@ def test_no_labels_is_zero_with_graph_and_errors():
 def test_single_token_positions():
     labels = torch.tensor([[X, 5, 6, X, 7]])
     assert positions_single_token(labels).tolist() == [[-1, 0, 1, -1, 2]]
+
+
+def test_position_weights_reweight_the_mean_and_uniform_weights_give_eq1():
+    import torch
+
+    from panovln_cli.training.loss import action_sequence_loss, decay_weights
+
+    torch.manual_seed(0)
+    logits = torch.randn(2, 6, 5)
+    labels = torch.tensor([[-100, -100, 1, 2, 3, -100], [-100, -100, 4, 0, -100, -100]])
+    base = action_sequence_loss(logits, labels, horizon=3)
+    same = action_sequence_loss(logits, labels, horizon=3, position_weights=[1.0, 1.0, 1.0])
+    assert torch.allclose(base.loss, same.loss)
+    w = decay_weights(3, 0.5)
+    assert w == [1.0, 0.5, 0.25]
+    got = action_sequence_loss(logits, labels, horizon=3, position_weights=w)
+    lp = base.position_logp
+    want0 = -(lp[0, 0] * 1 + lp[0, 1] * 0.5 + lp[0, 2] * 0.25) / 1.75
+    want1 = -(lp[1, 0] * 1 + lp[1, 1] * 0.5) / 1.5  # only the positions present count
+    assert torch.allclose(got.loss, (want0 + want1) / 2)
+    with pytest.raises(ValueError):
+        decay_weights(3, 0.0)

@@ -48,17 +48,30 @@ def load_policy_weights(cfg: Any) -> Callable[[Any, Path], None]:
     return load
 
 
-def policy_loss(model: Any, batch: dict[str, Any]) -> tuple[Any, dict[str, float]]:
-    """Eq. 1 on the network's teacher-forcing logits; stats: per-position and full-sequence accuracy."""
+def policy_loss(model: Any, batch: dict[str, Any], position_weights=None) -> tuple[Any, dict[str, float]]:
+    """Eq. 1 on the network's teacher-forcing logits; stats: per-position, first-action and
+    full-sequence accuracy (the first action is the one that must come from the inputs)."""
     out = model(batch)
     logits = out.logits if hasattr(out, "logits") else out
     labels = batch["labels"].to(logits.device)
     pos = batch["action_positions"].to(logits.device)
-    res = action_sequence_loss(logits, labels, pos, horizon=batch.get("horizon"))
+    res = action_sequence_loss(logits, labels, pos, horizon=batch.get("horizon"), position_weights=position_weights)
     m = res.position_mask
     acc = (res.correct.sum() / m.sum().clamp(min=1)).detach()
     seq = (((res.correct | ~m).all(dim=1)).float().mean()).detach()
-    return res.loss, {"action_acc": float(acc), "sequence_acc": float(seq)}
+    first = (res.correct[:, 0].float().sum() / m[:, 0].sum().clamp(min=1)).detach()
+    return res.loss, {"action_acc": float(acc), "first_acc": float(first), "sequence_acc": float(seq)}
+
+
+def make_policy_loss(cfg: Any) -> Callable[[Any, dict[str, Any]], tuple[Any, dict[str, float]]]:
+    """``policy_loss`` with the position weights of ``train.position_decay`` (1.0: Eq. 1 as in the paper)."""
+    from .loss import decay_weights
+
+    gamma = float(cfg.train.position_decay)
+    if gamma == 1.0:
+        return policy_loss
+    weights = decay_weights(int(cfg.policy.horizon), gamma)
+    return lambda model, batch: policy_loss(model, batch, position_weights=weights)
 
 
 def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None = None,
@@ -113,7 +126,7 @@ def train_once(cfg: Any, out: Path, dist: DistInfo, dataset: Any, *, policy: Any
 
     uses_geo = bool(getattr(net, "uses_geometry", False))
     collate = Collator(policy.backbone if hasattr(policy, "backbone") else net.backbone, cfg.policy, geometry=uses_geo)
-    trainer = Trainer(model=net, dataset=dataset, collate=collate, loss_fn=policy_loss,
+    trainer = Trainer(model=net, dataset=dataset, collate=collate, loss_fn=make_policy_loss(cfg),
                       train_cfg=train_cfg or cfg.train, out=out, dist=dist, device=dist.device,
                       progress=progress, save_model=policy, load_model=load_policy_weights(cfg))
     return trainer.run(resume=resume)

@@ -7,6 +7,11 @@ token ``j-1`` score token ``j``. Labels are -100 everywhere except the action to
 action word is several tokens, the log-probability of position ``i`` is the *sum* over its
 tokens (the probability of the whole word). The loss of a sample is the mean over its H
 positions; the batch loss is the mean over samples (samples without labels are left out).
+
+``position_weights`` (optional, off in the paper presets) weights position ``i`` by ``w_i`` instead
+(a weighted mean over the positions present): with teacher forcing, positions after the first can
+mostly be predicted by copying the previous word, so the first action — the one that must come
+from what the policy sees — carries 1/H of the signal; :func:`decay_weights` gives ``γ^i``.
 """
 
 from __future__ import annotations
@@ -46,7 +51,15 @@ def positions_from_word_starts(labels, word_start):
     return torch.where(lab & (pos >= 0), pos, torch.full_like(pos, -1))
 
 
-def action_sequence_loss(logits, labels, positions=None, horizon: int | None = None) -> ActionLoss:
+def decay_weights(horizon: int, gamma: float) -> list[float]:
+    """Position weights ``γ^i``, i = 0 … H-1 (γ = 1: Eq. 1's uniform mean)."""
+    if not 0 < gamma <= 1:
+        raise ValueError(f"position decay must be in (0, 1], got {gamma}")
+    return [gamma ** i for i in range(int(horizon))]
+
+
+def action_sequence_loss(logits, labels, positions=None, horizon: int | None = None,
+                         position_weights=None) -> ActionLoss:
     """Eq. 1 from full-sequence ``logits`` (B, L, V) and ``labels`` (B, L).
 
     ``positions`` (B, L) gives the action index 0..H-1 of each labelled token (-1 elsewhere);
@@ -86,7 +99,14 @@ def action_sequence_loss(logits, labels, positions=None, horizon: int | None = N
     mask = counts > 0
     n_pos = mask.sum(dim=1)
     valid = n_pos > 0
-    per_sample = -(position_logp.sum(dim=1)) / n_pos.clamp(min=1).to(position_logp.dtype)
+    if position_weights is None:
+        per_sample = -(position_logp.sum(dim=1)) / n_pos.clamp(min=1).to(position_logp.dtype)
+    else:
+        w = torch.as_tensor(position_weights, dtype=position_logp.dtype, device=position_logp.device)
+        if w.shape != (h,):
+            raise ValueError(f"position_weights has shape {tuple(w.shape)}, expected ({h},)")
+        wm = w.unsqueeze(0) * mask.to(w.dtype)
+        per_sample = -(position_logp * wm).sum(dim=1) / wm.sum(dim=1).clamp(min=1e-12)
     per_sample = torch.where(valid, per_sample, torch.zeros_like(per_sample))
     n_valid = valid.sum()
     if int(n_valid) == 0:

@@ -49,6 +49,9 @@ class TrainConfig(Section):
     frame_cache_dir: str | None = Field(None, description="rendered-frame cache (default: OUT/frames)")
     max_episodes: int | None = Field(None, ge=1, description="use only the first N training episodes")
     history_seed: int = Field(0, description="seed of per-sample history-frame sampling")
+    position_decay: float = Field(1.0, gt=0, le=1, description="weight position i of the H-action loss by "
+                                  "position_decay**i (1.0 = Eq. 1's uniform mean, the paper); below 1 the first "
+                                  "actions, which must come from the inputs, carry more of the signal")
     recovery_rollouts: int = Field(0, ge=0, description="DART-style recovery data: noisy expert roll-outs per "
                                    "training episode, labelled by the expert (training/recovery.py); 0 = off")
     recovery_noise: float = Field(0.08, ge=0, lt=1, description="per-step probability of starting a burst of "
