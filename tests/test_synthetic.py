@@ -212,3 +212,11 @@ def test_oracle_reaches_the_goal_on_default_val_unseen(tmp_path):
     print(f"oracle success on synthetic val_unseen: {ok}/{len(eps)} = {rate:.3f}")
     assert len(eps) == cfg.bench.houses_val_unseen * cfg.bench.episodes_per_house
     assert rate >= 0.98
+
+
+def test_val_dev_ids_follow_val_unseen_so_val_unseen_ids_do_not_move(built):
+    cfg, out, _ = built
+    ids = {s: [int(e.episode_id) for e in load_episodes(out / "episodes" / s / f"{s}.json.gz")] for s in SPLITS}
+    b = cfg.bench
+    n_before = b.houses_train * (b.episodes_per_house + b.val_seen_per_house)
+    assert min(ids["val_unseen"]) == n_before + 1 and min(ids["val_dev"]) == max(ids["val_unseen"]) + 1

@@ -3,7 +3,7 @@
 :func:`build_synthetic_benchmark` writes, under ``out_dir`` (default ``bench.synthetic_dir``)::
 
     scenes/synthetic/house_000.glb + house_000.json      houses (sim/procgen.py; sidecar schema there)
-    episodes/{split}/{split}.json.gz + {split}_gt.json.gz  splits train, val_seen, val_dev, val_unseen
+    episodes/{split}/{split}.json.gz + {split}_gt.json.gz  splits train, val_seen, val_unseen, val_dev
     manifest.json                                        seed, config hash, houses, counts
     .cache/house_000.episodes.json                       per-house episodes (resume)
 
@@ -42,7 +42,8 @@ SYNTHETIC_VERSION = 4  # bump when sampling, the expert or instruction wording c
 # 4: the shortest-path follower no longer dithers (F-L-F-R-…) between two grid headings
 MANIFEST = "manifest.json"
 SCENE_SUBDIR = "synthetic"
-SPLITS = ("train", "val_seen", "val_dev", "val_unseen")
+SPLITS = ("train", "val_seen", "val_unseen", "val_dev")  # the order of episode ids: val_dev last keeps the
+# ids of val_unseen what they were before val_dev existed
 # house pools: each draws its houses' seeds from its own stream (SeedSequence([bench.seed, pool, index]))
 POOL_TRAIN, POOL_VAL_UNSEEN, POOL_VAL_DEV = 0, 1, 2
 FEASIBLE_M = 0.5  # the follower's rollout must end this close (geodesic) to the goal
@@ -86,6 +87,7 @@ def config_hash(cfg: Any) -> str:
                                          "val_seen_per_house", "val_unseen_per_house")}
     if b.houses_val_dev:  # benchmarks without val_dev keep their old hash
         counts["houses_val_dev"] = b.houses_val_dev
+        counts["episode_ids"] = "val_dev last"
     return _digest({"house": house_params(cfg, 0, False), "episodes": episode_params(cfg), "counts": counts})
 
 
