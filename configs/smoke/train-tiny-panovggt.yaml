@@ -11,5 +11,5 @@ policy:
     encoder: panovggt
     tiny: true
     input_size: [252, 126]
-    checkpoint: runs/panovggt-tiny-depth/panovggt-tiny-depth.safetensors
+    checkpoint: checkpoints/panovggt-tiny-depth/panovggt-tiny-depth.safetensors  # shipped; the recipe writes runs/panovggt-tiny-depth/
     fusion_hidden: 128

@@ -302,3 +302,20 @@ def test_the_whole_job_writes_encoder_and_metrics(fake_sim, monkeypatch, tmp_pat
     assert (out / gp.weights_name()).read_bytes() == before
     assert run_cli(*args, "--resume", "--set", "geometry_pretrain.lr=0.5") == 2
     assert run_cli("train", "--geometry-pretrain", "--dagger", "1") == 2
+
+
+def test_the_shipped_tiny_panovggt_loads_frozen_and_the_preset_points_at_it():
+    from pathlib import Path
+
+    from panovln_cli.config import load_config
+    from panovln_cli.policy.geometry import build_geometry_encoder
+
+    cfg = load_config("smoke/train-tiny-panovggt").config
+    path = Path(cfg.policy.geometry.checkpoint)
+    if not path.is_file():  # relative to the source tree
+        path = Path(__file__).resolve().parents[2] / path
+    assert path.is_file(), path
+    enc = build_geometry_encoder(cfg.policy.geometry.model_copy(update={"checkpoint": str(path)}))
+    assert enc.grid_size == (9, 18) and enc.feature_dim == 64
+    assert not any(p.requires_grad for p in enc.parameters())
+    assert enc.load_report is not None and enc.load_report.loaded > 0
