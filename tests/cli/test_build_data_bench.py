@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-TINY = ["--set", "bench.houses_train=1", "--set", "bench.houses_val_unseen=1", "--set", "bench.episodes_per_house=2",
+TINY = ["--set", "bench.houses_train=1", "--set", "bench.houses_val_unseen=1", "--set", "bench.houses_val_dev=0", "--set", "bench.episodes_per_house=2",
         "--set", "bench.val_seen_per_house=1", "--set", "bench.min_house_area_m2=30",
         "--set", "bench.max_house_area_m2=45", "--set", "bench.build_workers=1"]
 
