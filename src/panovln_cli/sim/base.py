@@ -148,3 +148,31 @@ def available_backends() -> list[str]:
 def make_simulator(sim_cfg: Any, **kwargs: Any) -> Simulator:
     """Build the backend named by ``sim_cfg.backend`` (a ``SimConfig``)."""
     return BACKENDS.factory(sim_cfg.backend)(sim_cfg, **kwargs)
+
+
+class SimulatorPerScenesDir:
+    """One open simulator at a time, rebuilt when the scenes directory changes (callers iterate over
+    episodes grouped by their scenes directory); ``with`` closes the last one."""
+
+    def __init__(self, sim_cfg: Any):
+        self.sim_cfg = sim_cfg
+        self.scenes_dir: str | None = None
+        self.sim: Any = None
+
+    def get(self, scenes_dir: str) -> Any:
+        if self.sim is None or scenes_dir != self.scenes_dir:
+            self.close()
+            self.sim = make_simulator(self.sim_cfg, scenes_dir=scenes_dir)
+            self.scenes_dir = scenes_dir
+        return self.sim
+
+    def close(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
+        self.sim, self.scenes_dir = None, None
+
+    def __enter__(self) -> SimulatorPerScenesDir:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()

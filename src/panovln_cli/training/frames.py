@@ -209,23 +209,13 @@ class FrameCache:
         total = sum(len(v) for v in todo.values())
         if total == 0:
             return 0
-        sims: dict[str, Any] = {}
+        from ..sim.base import SimulatorPerScenesDir
+
         done = 0
-        try:
+        with SimulatorPerScenesDir(self.sim_cfg) as sims:
             for e in sorted(todo, key=lambda e: (str(episodes[e].extra.get("_scenes_dir", "")), e)):
                 ep = episodes[e]
-                if sim is not None:
-                    cur = sim
-                else:
-                    d = str(ep.extra.get("_scenes_dir", self.sim_cfg.scenes_dir))
-                    if d not in sims:
-                        from ..sim.base import make_simulator
-
-                        for old in sims.values():
-                            old.close()
-                        sims.clear()
-                        sims[d] = make_simulator(self.sim_cfg, scenes_dir=d)
-                    cur = sims[d]
+                cur = sim if sim is not None else sims.get(str(ep.extra.get("_scenes_dir", self.sim_cfg.scenes_dir)))
                 if cur.scene_id != ep.scene_id:
                     cur.load_scene(ep.scene_id)
                 poses = trajectory_poses(ep, cur)
@@ -240,7 +230,4 @@ class FrameCache:
                     done += 1
                     if progress:
                         progress(done, total, f"render: {ep.scene_id}")
-        finally:
-            for s in sims.values():
-                s.close()
         return done

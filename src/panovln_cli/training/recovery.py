@@ -74,7 +74,7 @@ def noisy_expert_rollout(sim: Any, episode: Any, rng: np.random.Generator, *, no
 def recovery_samples(cfg: Any, episodes: list[Any], progress: Callable[[int, int, str], None] | None = None,
                      rank: int = 0, world_size: int = 1) -> tuple[list[Any], list[TrainSample]]:
     """Pseudo-episodes and labelled samples of ``train.recovery_rollouts`` noisy roll-outs per episode."""
-    from ..sim.base import make_simulator
+    from ..sim.base import SimulatorPerScenesDir
 
     t = cfg.train
     n = int(t.recovery_rollouts)
@@ -83,17 +83,10 @@ def recovery_samples(cfg: Any, episodes: list[Any], progress: Callable[[int, int
         return [], []
     new_eps: list[Any] = []
     new_samples: list[TrainSample] = []
-    sims: dict[str, Any] = {}
     total, done = len(pool) * n, 0
-    try:
+    with SimulatorPerScenesDir(cfg.sim) as sims:
         for ep in pool:
-            d = str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir))
-            if d not in sims:
-                for old in sims.values():
-                    old.close()
-                sims.clear()
-                sims[d] = make_simulator(cfg.sim, scenes_dir=d)
-            sim = sims[d]
+            sim = sims.get(str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir)))
             for k in range(1, n + 1):
                 rng = np.random.default_rng(stable_seed(int(t.seed), ("recovery", str(ep.episode_id), k)))
                 rec, after = noisy_expert_rollout(sim, ep, rng, noise=float(t.recovery_noise),
@@ -104,9 +97,6 @@ def recovery_samples(cfg: Any, episodes: list[Any], progress: Callable[[int, int
                 done += 1
                 if progress:
                     progress(done, total, "recovery roll-outs")
-    finally:
-        for s in sims.values():
-            s.close()
     return new_eps, new_samples
 
 
