@@ -10,8 +10,14 @@ torch = pytest.importorskip("torch")
 from panovln_cli.config import load_config
 from panovln_cli.errors import DataError
 from panovln_cli.policy.base import ListHistory, PolicyInput, make_policy
-from panovln_cli.policy.geometry import (DEPTH_MAX_M, DEPTH_PATCH, DEPTH_SUBCELLS, DepthPatchEncoder,
-                                         build_geometry_encoder, depth_input)
+from panovln_cli.policy.geometry import (
+    DEPTH_MAX_M,
+    DEPTH_PATCH,
+    DEPTH_SUBCELLS,
+    DepthPatchEncoder,
+    build_geometry_encoder,
+    depth_input,
+)
 from panovln_cli.policy.model import FUSION_FILE, PanoVLNPolicy, torch_threads
 
 DEPTH_SET = ["policy.geometry.encoder=depth", "policy.geometry.input_size=[256,128]",

@@ -54,7 +54,7 @@ def _expert(sim, state, goal, max_steps=500, **_):
 
 
 def test_noisy_rollout_has_bursts_replans_and_ends_with_the_expert_stop(monkeypatch):
-    import panovln_cli.sim.follower as follower
+    from panovln_cli.sim import follower
 
     monkeypatch.setattr(follower, "shortest_path_actions", _expert)
     sim = LineSim()
@@ -75,7 +75,7 @@ def test_noisy_rollout_has_bursts_replans_and_ends_with_the_expert_stop(monkeypa
 
 def test_recovery_samples_are_labelled_by_the_expert_at_burst_ends(monkeypatch):
     import panovln_cli.sim.base as sim_base
-    import panovln_cli.sim.follower as follower
+    from panovln_cli.sim import follower
 
     monkeypatch.setattr(follower, "shortest_path_actions", _expert)
     labelled = []
@@ -107,7 +107,7 @@ def test_recovery_is_off_by_default_and_in_the_train_tiny_variants():
 
 def test_recovery_shards_are_written_once_and_read_back_by_every_rank(monkeypatch, tmp_path):
     import panovln_cli.sim.base as sim_base
-    import panovln_cli.sim.follower as follower
+    from panovln_cli.sim import follower
 
     monkeypatch.setattr(follower, "shortest_path_actions", _expert)
     monkeypatch.setattr(dagger, "expert_actions", lambda sim, state, goal, h: [FORWARD] * h)

@@ -15,7 +15,8 @@ seeded by (``train.seed``, episode, roll-out). Pseudo-episodes are named ``ID@re
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
