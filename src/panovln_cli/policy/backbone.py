@@ -337,17 +337,13 @@ def load_backbone(cfg, source: str | None = None) -> Backbone:
             raise MissingDependencyError("flash-attn", install="pip install flash-attn --no-build-isolation",
                                          purpose="policy.attn_implementation=flash_attention_2") from e
         raise
-    except (OSError, ValueError, RuntimeError) as e:  # missing, truncated or corrupt weights (SafetensorError)
+    except Exception as e:  # missing, truncated or corrupt weights (OSError, SafetensorError, ...)
+        if not isinstance(e, (OSError, ValueError, RuntimeError)) and type(e).__name__ != "SafetensorError":
+            raise
         raise DataError(f"cannot load the model weights from '{src}': {type(e).__name__}: {e}",
                         where=str(Path(src) / "model.safetensors") if Path(src).is_dir() else src,
                         fix="the checkpoint is incomplete or corrupt: copy it again or re-save it (training "
                             "writes OUT/final and OUT/checkpoints/step-N atomically; pick another one)") from e
-    except Exception as e:
-        if type(e).__name__ != "SafetensorError":
-            raise
-        raise DataError(f"cannot read the model weights from '{src}': {e}",
-                        where=str(Path(src) / "model.safetensors") if Path(src).is_dir() else src,
-                        fix="the checkpoint is incomplete or corrupt: copy it again or re-save it") from e
     model = model.to(device).eval()
     from .processors import load_processor, set_pixel_limits
 
