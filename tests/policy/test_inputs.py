@@ -141,3 +141,56 @@ def test_input_side_pickles_and_builds_the_same_example(bb):
     view = SimpleNamespace(processor=bb.processor, tokenizer=bb.tokenizer, image_processor=bb.image_processor,
                            config=SimpleNamespace(image_token_id=bb.config.image_token_id))
     assert torch.equal(I.build_training_example(view, cfg, *args)["input_ids"], a["input_ids"])
+
+
+@pytest.mark.parametrize("kind", ["qwen3_5", "qwen2_5_vl"])
+def test_fast_image_preprocessing_gives_the_processors_pixel_values_bit_for_bit(kind):
+    torch = pytest.importorskip("torch")
+    from panovln_cli.policy.backbone import spec_for
+    from panovln_cli.policy.inputs import _fast_ok, fast_process_image, hf_process_image
+    from panovln_cli.policy.processors import make_image_processor
+
+    ip = make_image_processor(spec_for(kind), min_pixels=1024)
+    rng = np.random.default_rng(7)
+    # a resize to multiples of 32 / 28 px (odd sizes), none needed (exact multiples), a tall strip
+    for h, w in [(101, 256), (97, 203), (64, 128), (96, 256), (300, 17), (240, 480)]:
+        img = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+        assert _fast_ok(ip, img)
+        ref, got = hf_process_image(ip, img), fast_process_image(ip, img)
+        assert got.grid_thw == ref.grid_thw and got.merge_size == ref.merge_size
+        assert got.pixel_values.dtype == ref.pixel_values.dtype
+        assert torch.equal(got.pixel_values, ref.pixel_values), (h, w)
+
+
+def test_fast_image_preprocessing_leaves_unusual_processors_to_the_processor():
+    from panovln_cli.policy.backbone import spec_for
+    from panovln_cli.policy.inputs import _fast_ok
+    from panovln_cli.policy.processors import make_image_processor
+
+    ip = make_image_processor(spec_for("qwen3_5"))
+    assert not _fast_ok(ip, np.zeros((8, 16), np.uint8))  # grey: the processor converts it
+    ip.do_normalize = False
+    assert not _fast_ok(ip, np.zeros((8, 16, 3), np.uint8))
+
+
+def test_memoised_prompt_tokens_equal_a_fresh_tokenisation():
+    pytest.importorskip("torch")
+    from panovln_cli.policy import inputs as pin
+    from panovln_cli.policy.backbone import build_tiny_backbone
+    from panovln_cli.policy.prompt import render_prompt
+
+    bb = build_tiny_backbone("qwen3_5")
+    counts = [8, 8, 24]
+    pin._PROMPTS.clear()
+    first = pin.prompt_tokens(bb, "walk to the door", 2, 18, False, counts)
+    again = pin.prompt_tokens(bb, "walk to the door", 2, 18, False, counts)
+    text = pin.expand_image_pads(render_prompt(bb.processor, "walk to the door", 2, 18, False),
+                                 bb.processor.image_token, counts)
+    fresh = pin.encode_text(bb.tokenizer, text, bb.image_token_id)
+    assert first[0] == again[0] == text
+    for a, b, c in zip(first[1], again[1], fresh):
+        assert a.tolist() == b.tolist() == c.tolist()
+    again[1][0][0, 0] = -1  # callers get their own tensors
+    assert pin.prompt_tokens(bb, "walk to the door", 2, 18, False, counts)[1][0].tolist() == fresh[0].tolist()
+    other = pin.prompt_tokens(bb, "walk to the window", 2, 18, False, counts)
+    assert other[0] != text

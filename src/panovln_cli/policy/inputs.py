@@ -14,6 +14,7 @@ exactly as the Qwen-VL processors do (one ``<|image_pad|>`` per merged token).
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -135,10 +136,62 @@ class ProcessedImage:
 
 
 def process_image(image_processor: Any, img: np.ndarray) -> ProcessedImage:
-    """Run the model's image processor on one image."""
+    """The model's image processor on one image: :func:`fast_process_image` where it reproduces the
+    processor exactly (the Qwen2-VL PIL image processor with its standard steps), else the processor."""
+    if _fast_ok(image_processor, img):
+        return fast_process_image(image_processor, img)
+    return hf_process_image(image_processor, img)
+
+
+def hf_process_image(image_processor: Any, img: np.ndarray) -> ProcessedImage:
+    """Run the generic HF image processor on one image."""
     out = image_processor(images=[img], return_tensors="pt")
     grid = tuple(int(x) for x in out["image_grid_thw"][0].tolist())
     return ProcessedImage(out["pixel_values"], grid, int(image_processor.merge_size))
+
+
+def _fast_ok(ip: Any, img: np.ndarray) -> bool:
+    if type(ip).__name__ != "Qwen2VLImageProcessorPil":
+        return False
+    if not (getattr(ip, "do_resize", False) and getattr(ip, "do_rescale", False) and getattr(ip, "do_normalize", False)):
+        return False
+    if getattr(ip, "min_pixels", None) is not None or getattr(ip, "max_pixels", None) is not None:
+        return False  # legacy overrides of size: leave them to the processor
+    return isinstance(img, np.ndarray) and img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
+
+
+def _size_limits(ip: Any) -> tuple[int, int]:
+    size = ip.size
+    if isinstance(size, dict):
+        return int(size["shortest_edge"]), int(size["longest_edge"])
+    return int(size.shortest_edge), int(size.longest_edge)
+
+
+def fast_process_image(ip: Any, img: np.ndarray) -> ProcessedImage:
+    """What ``Qwen2VLImageProcessorPil`` makes of one RGB uint8 (H, W, 3) image, without its generic
+    machinery: ``smart_resize`` to multiples of patch·merge (PIL, the processor's resample filter),
+    ``x·rescale_factor`` in float64 cast to float32, ``(x − mean) / std`` in float32, and the same
+    patch layout (merge-window order, the frame repeated ``temporal_patch_size`` times). Bit-identical
+    ``pixel_values`` (tests/policy/test_inputs.py checks it)."""
+    import torch
+    from PIL import Image
+    from transformers.models.qwen2_vl.image_processing_pil_qwen2_vl import smart_resize
+
+    p, m, t = int(ip.patch_size), int(ip.merge_size), int(ip.temporal_patch_size)
+    lo, hi = _size_limits(ip)
+    h, w = img.shape[:2]
+    rh, rw = smart_resize(h, w, factor=p * m, min_pixels=lo, max_pixels=hi)
+    if (rh, rw) != (h, w):
+        img = np.asarray(Image.fromarray(np.ascontiguousarray(img)).resize((rw, rh), resample=int(ip.resample)))
+    mean = np.asarray(ip.image_mean, dtype=np.float32)
+    std = np.asarray(ip.image_std, dtype=np.float32)
+    x = (img.astype(np.float64) * ip.rescale_factor).astype(np.float32)
+    x = (x - mean) / std
+    gh, gw = rh // p, rw // p
+    x = x.reshape(gh // m, m, p, gw // m, m, p, 3).transpose(0, 3, 1, 4, 6, 2, 5)  # (gh/m, gw/m, m, m, C, p, p)
+    x = np.broadcast_to(x[:, :, :, :, :, None], (*x.shape[:5], t, p, p))
+    flat = np.ascontiguousarray(x).reshape(gh * gw, 3 * t * p * p)
+    return ProcessedImage(torch.from_numpy(flat), (1, gh, gw), m)
 
 
 def token_grid(image_processor: Any, width: int, height: int) -> tuple[int, int]:
@@ -178,6 +231,34 @@ def encode_text(tokenizer: Any, text: str, image_token_id: int):
 
 
 # --------------------------------------------------------------------------- one call
+
+_PROMPTS: OrderedDict = OrderedDict()  # (tokenizer id, instruction, layout) -> (tokenizer, text, tensors)
+PROMPT_CACHE_SIZE = 256
+
+
+def prompt_tokens(backbone: Any, instruction: str, n_history: int, horizon: int, perspective: bool,
+                  counts: Sequence[int]) -> tuple[str, tuple[Any, Any, Any]]:
+    """The chat prompt of one call with its image pads expanded, tokenised: (text, (input_ids,
+    attention_mask, mm_token_type_ids)). Memoised: an episode's calls share the instruction and go
+    through a handful of history lengths, so the template and tokenizer run a few times per episode."""
+    processor = backbone.processor
+    tok = backbone.tokenizer
+    image_id = _image_token_id(backbone)
+    key = (id(tok), id(processor), instruction, int(n_history), int(horizon), bool(perspective),
+           tuple(int(c) for c in counts), image_id)
+    hit = _PROMPTS.get(key)
+    if hit is not None and hit[0] is tok and hit[1] is processor:
+        _PROMPTS.move_to_end(key)
+        text, tensors = hit[2], hit[3]
+    else:
+        text = render_prompt(processor, instruction, n_history, horizon, perspective)
+        text = expand_image_pads(text, getattr(processor, "image_token", "<|image_pad|>"), counts)
+        tensors = encode_text(tok, text, image_id)
+        _PROMPTS[key] = (tok, processor, text, tensors)
+        while len(_PROMPTS) > PROMPT_CACHE_SIZE:
+            _PROMPTS.popitem(last=False)
+    return text, tuple(t.clone() for t in tensors)
+
 
 
 def _image_token_id(backbone: Any) -> int:
@@ -251,10 +332,7 @@ def build_call_inputs(backbone: Any, cfg: Any, instruction: str, current: np.nda
     grids.append(cur.grid_thw)
     m = cur.merge_size
     counts = [t * h * w // (m * m) for t, h, w in grids]
-    text = render_prompt(backbone.processor, instruction, len(history), cfg.horizon, perspective)
-    image_token = getattr(backbone.processor, "image_token", "<|image_pad|>")
-    text = expand_image_pads(text, image_token, counts)
-    ids, mask, mm = encode_text(backbone.tokenizer, text, _image_token_id(backbone))
+    text, (ids, mask, mm) = prompt_tokens(backbone, instruction, len(history), cfg.horizon, perspective, counts)
     top, bottom = (None, None) if perspective else lat_range(cfg, current=True)
     geo = None
     if geometry_cfg is not None and not perspective:
