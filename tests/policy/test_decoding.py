@@ -111,3 +111,50 @@ def test_one_policy_call_raises_no_deprecation_warning_on_the_installed_transfor
             warnings.simplefilter("error", DeprecationWarning)
             plan = pol.plan(PolicyInput("go to the kitchen", 2, frames[-1], ListHistory(frames), episode_id="w"))
     assert len(plan.actions) == 18
+
+
+def _prompts(bb, n_hist_list, seed=1):
+    """Prefills of different lengths (0..2 history frames, different instructions): padding needed."""
+    cfg = PolicyConfig(current_erp_size=(256, 128), history_erp_size=(128, 64))
+    rng = np.random.default_rng(seed)
+    out = []
+    for k, n in enumerate(n_hist_list):
+        erps = [rng.integers(0, 255, (128, 256, 3), dtype=np.uint8) for _ in range(n + 1)]
+        call = build_call_inputs(bb, cfg, "go" + " and turn left" * k, erps[-1], erps[:-1], list(range(n)))
+        feats = bb.encode_images(torch.cat([p.pixel_values for p in call.images]), call.image_grid_thw)
+        out.append({"input_ids": call.input_ids, "attention_mask": call.attention_mask,
+                    "mm_token_type_ids": call.mm_token_type_ids, "image_grid_thw": call.image_grid_thw,
+                    "mm_encoder_outputs": bb.encoder_outputs(feats)})
+    return out
+
+
+@pytest.mark.parametrize("kind", ["qwen3_5", "qwen3_vl", "qwen2_5_vl"])
+def test_batched_decode_of_padded_prompts_equals_each_prompt_alone(kind):
+    """Left padding + attention mask + M-RoPE positions that skip the pads (Qwen3.5 here also has
+    linear-attention layers, which zero the pads): every sample decodes as it would alone."""
+    from panovln_cli.policy.decoding import greedy_decode_batch
+
+    bb = build_tiny_backbone(kind, seed=3)
+    v = ActionVocabulary.from_tokenizer(bb.tokenizer)
+    prefills = _prompts(bb, [0, 2, 1])
+    assert len({p["input_ids"].shape[1] for p in prefills}) == 3
+    alone = [greedy_decode(bb.model, p, v, PREDICTION_HORIZON) for p in prefills]
+    batch = greedy_decode_batch(bb.model, prefills, v, PREDICTION_HORIZON, pad_token_id=bb.tokenizer.pad_token_id)
+    for a, b in zip(alone, batch):
+        assert a.actions == b.actions
+        np.testing.assert_allclose(b.scores, a.scores, atol=1e-4)
+        np.testing.assert_allclose(b.uncertainty, a.uncertainty, atol=1e-4)
+        assert b.forwards == PREDICTION_HORIZON and b.timing["batch"] == 3
+
+
+def test_batched_decode_with_multi_token_words_falls_back_to_one_sample_at_a_time(setup):
+    from panovln_cli.policy.decoding import greedy_decode_batch
+
+    bb, prefill = setup
+    words = tuple((300 + 2 * i, 301 + 2 * i) for i in range(4))
+    v = ActionVocabulary(words, words)
+    prefills = [prefill, _prompts(bb, [1])[0]]
+    batch = greedy_decode_batch(bb.model, prefills, v, 3)
+    for p, b in zip(prefills, batch):
+        ref = sequence_word_scores(bb.model, p, v, b.actions)
+        assert np.allclose(b.scores, ref, atol=1e-4)

@@ -157,3 +157,39 @@ def test_wrong_checkpoint_dirs_say_what_to_pass(tmp_path):
     with pytest.raises(DataError) as outer:
         PanoVLNPolicy.from_pretrained(str(tmp_path / "train-out"))
     assert str(step) in outer.value.fix
+
+
+def test_plan_batch_equals_plan_of_each_input_alone(policy):
+    frames = _frames(30, seed=4)
+    steps = [0, 5, 12, 29]  # 0..4 history frames: prompts of different lengths
+    inps = [_inp(frames, s, instr="go" + " then left" * k, ep=f"b{k}") for k, s in enumerate(steps)]
+    policy.reset()
+    alone = [policy.plan(i) for i in inps]
+    policy.reset()
+    batch = policy.plan_batch(inps)
+    assert policy.plan_batch([]) == []
+    for a, b in zip(alone, batch):
+        assert a.actions == b.actions and b.info["batch"] == len(inps)
+        np.testing.assert_allclose(b.q, a.q, atol=1e-5)
+        assert b.info["visual_tokens"] == a.info["visual_tokens"]
+    with pytest.raises(ValueError, match="one input per episode"):
+        policy.plan_batch([inps[1], inps[1]])
+
+
+def test_depth_geometry_policy_batches_fusing_each_current_image():
+    pol = make_policy("panovln", _cfg("policy.geometry.encoder=depth", "policy.geometry.input_size=[256,128]"))
+    assert pol.needs_depth
+    frames = _frames(12, seed=5)
+    rng = np.random.default_rng(2)
+    inps = []
+    for k, s in enumerate([0, 3, 11]):
+        inp = _inp(frames, s, ep=f"d{k}")
+        inp.depth = rng.uniform(0.5, 6.0, (120, 240)).astype(np.float32)
+        inps.append(inp)
+    pol.reset()
+    alone = [pol.plan(i) for i in inps]
+    pol.reset()
+    batch = pol.plan_batch(inps)
+    for a, b in zip(alone, batch):
+        assert a.actions == b.actions
+        np.testing.assert_allclose(b.q, a.q, atol=1e-5)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -113,6 +114,124 @@ def _step(model, tokens: tuple[int, ...], cache, device) -> tuple[Any, Any]:
 
 def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int) -> DecodeResult:
     """Prefill the prompt (``prefill`` = forward kwargs) and decode ``horizon`` action words greedily."""
+    return greedy_decode_batch(model, [prefill], vocab, horizon)[0]
+
+
+def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: ActionVocabulary, horizon: int,
+                        pad_token_id: int = 0) -> list[DecodeResult]:
+    """:func:`greedy_decode` of several prompts at once: one left-padded prefill and one forward per
+    position for the whole batch (single-token action words; each sample gets the result it would get
+    alone, within float tolerance). Multi-token words are decoded one sample at a time."""
+    if not prefills:
+        return []
+    if not vocab.single_token or (len(prefills) > 1 and not hasattr(getattr(model, "model", None), "rope_deltas")):
+        return [_greedy_decode_one(model, p, vocab, horizon) for p in prefills]
+    return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id)
+
+
+def collate_prefills(prefills: Sequence[dict[str, Any]], pad_token_id: int = 0) -> tuple[dict[str, Any], Any]:
+    """Left-pad the prompts of ``prefills`` into one batch; returns (forward kwargs, real lengths (B,)).
+
+    Images follow the batch order (sample 0's images, then sample 1's, …), which is the order in which
+    the model scatters features into image pads and walks ``image_grid_thw`` for M-RoPE; position ids
+    skip the pads (``get_rope_index`` reads ``attention_mask``), so every sample keeps its positions.
+    """
+    import torch
+
+    if len(prefills) == 1:
+        p = prefills[0]
+        return dict(p), torch.tensor([p["input_ids"].shape[1]], dtype=torch.long)
+    lens = [int(p["input_ids"].shape[1]) for p in prefills]
+    n, b = max(lens), len(prefills)
+    dev = prefills[0]["input_ids"].device
+    ids = torch.full((b, n), int(pad_token_id), dtype=torch.long, device=dev)
+    mask = torch.zeros((b, n), dtype=torch.long, device=dev)
+    mm = torch.zeros((b, n), dtype=prefills[0]["mm_token_type_ids"].dtype, device=dev)
+    for i, (p, m) in enumerate(zip(prefills, lens)):
+        ids[i, n - m:] = p["input_ids"][0]
+        mask[i, n - m:] = p["attention_mask"][0]
+        mm[i, n - m:] = p["mm_token_type_ids"][0]
+    out: dict[str, Any] = {"input_ids": ids, "attention_mask": mask, "mm_token_type_ids": mm}
+    if all("image_grid_thw" in p for p in prefills):
+        out["image_grid_thw"] = torch.cat([p["image_grid_thw"] for p in prefills], dim=0)
+    if all("mm_encoder_outputs" in p for p in prefills):
+        out["mm_encoder_outputs"] = _concat_encoder_outputs([p["mm_encoder_outputs"] for p in prefills])
+    return out, torch.tensor(lens, dtype=torch.long)
+
+
+def _concat_encoder_outputs(outputs: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Per-image features of several samples in batch order (``pooler_output`` tuples, deepstack layers)."""
+    merged: dict[str, Any] = {}
+    for key in outputs[0]:
+        parts = [o[key] for o in outputs]
+        pooled = tuple(t for p in parts for t in p.pooler_output)
+        kw = {"pooler_output": pooled}
+        deep = getattr(parts[0], "deepstack_features", None)
+        if deep is not None:
+            kw["deepstack_features"] = [tuple(t for p in parts for t in p.deepstack_features[k])
+                                        for k in range(len(deep))]
+        merged[key] = type(parts[0])(**kw)
+    return merged
+
+
+def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], vocab: ActionVocabulary,
+                                horizon: int, pad_token_id: int) -> list[DecodeResult]:
+    """All four words are one token: each position is one batched forward; scores, argmax and the next
+    tokens stay tensors (no per-step Python over the batch)."""
+    import torch
+
+    t0 = time.perf_counter()
+    batch, lengths = collate_prefills(prefills, pad_token_id)
+    device = batch["input_ids"].device
+    b = int(batch["input_ids"].shape[0])
+    padded = bool((lengths != lengths.max()).any())
+    kw = cache_kwarg(model)
+    with torch.inference_mode():
+        out = model(**batch, use_cache=True, logits_to_keep=1)
+        cache = output_cache(out)
+        logp = _log_softmax(out.logits[:, -1])
+        t1 = time.perf_counter()
+        deltas = getattr(getattr(model, "model", None), "rope_deltas", None)
+        # next position of each sample: its real length plus its M-RoPE delta (what the model's own
+        # incremental path computes from the cache length, which padding would shift)
+        pos = lengths.to(device).view(b, 1)
+        if deltas is not None:
+            pos = pos + deltas.to(device).view(-1, 1).expand(b, 1)
+        mask = batch["attention_mask"] if padded else None
+        cand = [torch.tensor([c[0] for c in vocab.candidates(i)], dtype=torch.long, device=device)
+                for i in range(min(horizon, 2))]
+        rows = []
+        forwards = 1
+        for i in range(horizon):
+            ids_i = cand[min(i, 1)]
+            scores = logp.index_select(1, ids_i)  # (B, 4)
+            rows.append(scores)
+            if i == horizon - 1:
+                break
+            nxt = ids_i[scores.argmax(dim=1)].view(b, 1)
+            step_kw: dict[str, Any] = {kw: cache}
+            if deltas is not None:
+                step_kw["position_ids"] = (pos + i).view(1, b, 1).expand(3, b, 1)
+            if mask is not None:
+                mask = torch.cat([mask, mask.new_ones((b, 1))], dim=1)
+                step_kw["attention_mask"] = mask
+            out = model(input_ids=nxt, use_cache=True, logits_to_keep=1, **step_kw)
+            cache = output_cache(out)
+            logp = _log_softmax(out.logits[:, -1])
+            forwards += 1
+    t2 = time.perf_counter()
+    scores_all = torch.stack(rows, dim=1).double().cpu().numpy()  # (B, H, 4)
+    timing = {"prefill_s": t1 - t0, "decode_s": t2 - t1, "total_s": t2 - t0, "batch": b}
+    results = []
+    for k in range(b):
+        sc = scores_all[k]
+        acts = [ACTIONS[int(j)] for j in np.argmax(sc, axis=1)]
+        results.append(DecodeResult(acts, normalise_over_actions(sc), sc, dict(timing), forwards))
+    return results
+
+
+def _greedy_decode_one(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int) -> DecodeResult:
+    """One prompt, any tokenisation of the words: a multi-token word is scored whole on a copy of the cache."""
     import torch
 
     t0 = time.perf_counter()

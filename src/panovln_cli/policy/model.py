@@ -1,6 +1,6 @@
 """``PanoVLNPolicy``: the evaluation/robot ``Policy`` over the PanoVLN network, and its checkpoints.
 
-One call (``plan``): sample up to M history frames (:func:`.inputs.history_indices`), prepare the
+One call (``plan``, or ``plan_batch`` for several episodes at once): sample up to M history frames (:func:`.inputs.history_indices`), prepare the
 current ERP (resize → pole crop) and the history ERPs, reuse cached history features
 (:mod:`.history_cache`), encode the rest one image at a time, fuse geometry into the current
 image's tokens, prefill the prompt and decode H action words with q per position
@@ -28,6 +28,7 @@ import logging
 import os
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -195,13 +196,27 @@ class PanoVLNPolicy:
         return self.cfg.cpu_threads or (1 if self.cfg.tiny else None)
 
     def plan(self, inp: PolicyInput) -> Plan:
-        with torch_threads(self.cpu_threads):
-            return self._plan(inp)
+        return self.plan_batch([inp])[0]
 
-    def _plan(self, inp: PolicyInput) -> Plan:
+    def plan_batch(self, inputs: Sequence[PolicyInput]) -> list[Plan]:
+        """Plans of several episodes' (sessions') calls in one batched prefill + decode; each plan is the
+        one :meth:`plan` gives that input alone (same actions, q within float tolerance). History
+        caches are per episode, so the inputs must come from distinct episodes."""
+        inputs = list(inputs)
+        if not inputs:
+            return []
+        ids = [str(i.episode_id) for i in inputs]
+        if len(inputs) > 1 and len(set(ids)) < len(ids):
+            raise ValueError(f"plan_batch needs one input per episode, got episode ids {ids}")
+        # every episode of the batch keeps its cache bucket
+        self.cache.max_episodes = max(self.cache.max_episodes, 2 * len(inputs))
+        with torch_threads(self.cpu_threads):
+            return self._plan_batch(inputs)
+
+    def _prepare(self, inp: PolicyInput) -> dict[str, Any]:
+        """One sample of a call: inputs built, vision features encoded (cached history reused)."""
         import torch
 
-        from .decoding import greedy_decode
         from .inputs import build_call_inputs, history_indices
 
         t0 = time.perf_counter()
@@ -231,30 +246,55 @@ class PanoVLNPolicy:
                 if k < len(hidx):
                     self.cache.put(keys[k], f)
                 feats.append(f)
-            t2 = time.perf_counter()
-            if net.uses_geometry and call.geometry_input is not None:
-                grid = net.geometry_grids(call.geometry_input[None])[0]
-                feats[-1] = net.fuse(feats[-1], grid, call.current_rows, call.current_cols,
-                                     call.lat_top, call.lat_bottom)
-            t3 = time.perf_counter()
-            dev = net.device
-            prefill = {"input_ids": call.input_ids.to(dev), "attention_mask": call.attention_mask.to(dev),
-                       "mm_token_type_ids": call.mm_token_type_ids.to(dev),
-                       "image_grid_thw": call.image_grid_thw.to(dev),
-                       "mm_encoder_outputs": net.backbone.encoder_outputs(feats)}
-            res = greedy_decode(net.vlm, prefill, self.vocab, self.horizon)
         if hidx:
             self.cache.prune(max(0, cur - cfg.history_window))
-        self.calls += 1
-        latency = time.perf_counter() - t0
-        info = call.budget()
-        info.update({
-            "timing": {"inputs_s": t1 - t0, "vision_s": t2 - t1, "geometry_s": t3 - t2, **res.timing},
-            "vision_patches": sum(p.grid_thw[0] * p.grid_thw[1] * p.grid_thw[2] for p in call.images if p),
-            "cache": self.cache.stats.as_dict(), "forwards": res.forwards, "scores": res.scores.tolist(),
-            "model": self.source,
-        })
-        return Plan(res.actions, res.q, latency_s=latency, info=info)
+        return {"call": call, "feats": feats, "t0": t0, "inputs_s": t1 - t0,
+                "vision_s": time.perf_counter() - t1, "cache": self.cache.stats.as_dict()}
+
+    def _plan_batch(self, inputs: list[PolicyInput]) -> list[Plan]:
+        import numpy as np
+        import torch
+
+        from .decoding import greedy_decode_batch
+
+        t_start = time.perf_counter()
+        net = self.network
+        samples = [self._prepare(inp) for inp in inputs]
+        t2 = time.perf_counter()
+        with torch.inference_mode():
+            geo = [k for k, s in enumerate(samples) if net.uses_geometry and s["call"].geometry_input is not None]
+            if geo:  # the frozen encoder on every sample's full panorama at once; fusion per sample
+                grids = net.geometry_grids(np.stack([samples[k]["call"].geometry_input for k in geo]))
+                for g, k in zip(grids, geo):
+                    c, f = samples[k]["call"], samples[k]["feats"]
+                    f[-1] = net.fuse(f[-1], g, c.current_rows, c.current_cols, c.lat_top, c.lat_bottom)
+            t3 = time.perf_counter()
+            dev = net.device
+            prefills = [{"input_ids": s["call"].input_ids.to(dev), "attention_mask": s["call"].attention_mask.to(dev),
+                         "mm_token_type_ids": s["call"].mm_token_type_ids.to(dev),
+                         "image_grid_thw": s["call"].image_grid_thw.to(dev),
+                         "mm_encoder_outputs": net.backbone.encoder_outputs(s["feats"])} for s in samples]
+            pad = getattr(net.backbone.tokenizer, "pad_token_id", None)
+            if pad is None or int(pad) == net.backbone.image_token_id:  # a pad must never read as an image
+                pad = 0
+            results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
+                                          pad_token_id=int(pad))
+        self.calls += len(inputs)
+        end = time.perf_counter()
+        plans = []
+        for s, res in zip(samples, results):
+            call = s["call"]
+            info = call.budget()
+            info.update({
+                "timing": {"inputs_s": s["inputs_s"], "vision_s": s["vision_s"], "geometry_s": t3 - t2,
+                           **res.timing, "call_s": end - t_start},
+                "vision_patches": sum(p.grid_thw[0] * p.grid_thw[1] * p.grid_thw[2] for p in call.images if p),
+                "cache": s["cache"], "forwards": res.forwards, "scores": res.scores.tolist(),
+                "model": self.source, "batch": len(inputs),
+            })
+            # latency: what this call waited for, from the batch's start (= the call's time when alone)
+            plans.append(Plan(res.actions, res.q, latency_s=end - t_start, info=info))
+        return plans
 
 
 def build_network(pcfg: PolicyConfig, source: str | None = None):
