@@ -23,7 +23,8 @@ def default_out() -> str:
     return f"runs/eval-{_dt.datetime.now(_dt.timezone.utc).strftime('%Y%m%d-%H%M%S')}"
 
 
-def flag_overrides(bench, split, cge, fixed, random_, policy, checkpoint, sim, episodes, workers) -> list[str]:
+def flag_overrides(bench, split, cge, fixed, random_, policy, checkpoint, sim, episodes, workers,
+                   batch=None) -> list[str]:
     extra = []
     if bench:
         extra.append(f"bench.name={bench}")
@@ -45,6 +46,8 @@ def flag_overrides(bench, split, cge, fixed, random_, policy, checkpoint, sim, e
         extra.append(f"bench.episodes={episodes}")
     if workers is not None:
         extra.append(f"eval.workers={workers}")
+    if batch is not None:
+        extra.append(f"eval.batch={batch}")
     return extra
 
 
@@ -90,10 +93,13 @@ def synthetic_build_notice(cfg) -> str:
 @click.option("--sim", type=click.Choice(["mesh", "habitat"]), default=None, help="simulator backend")
 @click.option("--episodes", type=click.IntRange(1), default=None, help="evaluate only the first N episodes")
 @click.option("--workers", type=click.IntRange(1), default=None, help="local worker processes")
+@click.option("--batch", type=click.IntRange(1), default=None, metavar="K",
+              help="episodes advanced together per process, one batched policy call for their K calls "
+                   "(default eval.batch = 8; 1 = one at a time); combines with --workers")
 @click.option("--dataset", type=click.Path(file_okay=False), default=None,
               help="a dataset directory from 'panovln build-data' (use with --split train)")
 def eval_cmd(config, overrides, out, bench, split, cge, fixed, random_, policy, checkpoint, sim, episodes,
-             workers, dataset) -> None:
+             workers, batch, dataset) -> None:
     """Run a policy on benchmark episodes and write RUN/episodes.jsonl + summary.json.
 
     Re-running into the same --out resumes (finished episodes are skipped). Under torchrun or
@@ -104,7 +110,7 @@ def eval_cmd(config, overrides, out, bench, split, cge, fixed, random_, policy, 
     from ..metrics.recompute import strategy_label
     from ..metrics.tables import RunRow, display_rows, run_grid
 
-    extra = flag_overrides(bench, split, cge, fixed, random_, policy, checkpoint, sim, episodes, workers)
+    extra = flag_overrides(bench, split, cge, fixed, random_, policy, checkpoint, sim, episodes, workers, batch)
     if dataset:
         extra.append(f"bench.dataset={dataset}")
     more, notice = default_policy_overrides(config, overrides, extra)

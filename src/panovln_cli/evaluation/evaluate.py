@@ -39,9 +39,10 @@ from .sharding import check_unique_ids, pending, shard_episodes
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]
 # config keys that may change between a run and its resumption (they do not change results)
-RESUME_FREE_KEYS = ("eval.workers", "bench.episodes", "sim.threads", "eval.fsync", "policy.device")
+RESUME_FREE_KEYS = ("eval.workers", "eval.batch", "sim.scene_cache", "bench.episodes", "sim.threads", "eval.fsync", "policy.device")
 RESUME_FREE_SECTIONS = ("train", "data", "robot", "replay", "geometry_pretrain")  # evaluation never reads them
 CURRENT_CONFIG = ".config.workers.yaml"  # the config local workers load (this invocation's)
+BATCH_SCENE_CACHE = 3  # scenes a batched run keeps loaded (episodes in flight run in scene order)
 SYNTHETIC_WAIT_S = 3600.0  # ranks > 0 wait this long for rank 0 to build the synthetic benchmark
 SYNTHETIC_HINT = "or evaluate on the embedded synthetic benchmark: panovln eval --bench synthetic --sim mesh"
 
@@ -252,10 +253,14 @@ def _run_local(cfg: Any, scenes_dir: str | None, episodes: Sequence[Any], path: 
         return
     from .runner import run_episodes
 
+    batch = int(cfg.eval.batch)
+    if batch > 1 and len(episodes) > 1 and cfg.sim.scene_cache < BATCH_SCENE_CACHE:
+        # episodes in flight straddle a scene boundary: keep both scenes (and one more) loaded
+        cfg = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"scene_cache": BATCH_SCENE_CACHE})})
     runner = build_runner(cfg, scenes_dir)
     try:
         with JsonlAppender(path, fsync=cfg.eval.fsync) as log_file:
-            run_episodes(runner, episodes, log_file.write, on_record)
+            run_episodes(runner, episodes, log_file.write, on_record, batch=batch)
     finally:
         close = getattr(runner.sim, "close", None)
         if close is not None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -58,8 +59,32 @@ class SimFrameHistory:
         return frame
 
 
+@dataclass
+class EpisodeState:
+    """One running episode: its trace so far and what the next policy call needs."""
+
+    episode: Any
+    goal: Any
+    states: list
+    geo: list
+    history: SimFrameHistory
+    t_start: float
+    actions: list = field(default_factory=list)
+    plans: list = field(default_factory=list)
+    collisions: int = 0
+    stopped: bool = False
+    call: int = 0
+    render_s: float = 0.0
+
+
 class EpisodeRunner:
-    """Runs episodes of one policy with one execution strategy on one simulator."""
+    """Runs episodes of one policy with one execution strategy on one simulator.
+
+    An episode is :meth:`start` → (:meth:`policy_input` → the policy plans → :meth:`advance`)… →
+    :meth:`finish`; :meth:`run` does that for one episode, :func:`.batched.run_batched` for several
+    episodes at once on the same simulator (each operation first puts the simulator in its episode's
+    scene and pose, so episodes never see each other's state).
+    """
 
     def __init__(self, sim: Any, policy: Policy, strategy: ExecutionStrategy, cfg: Any):
         self.sim = sim
@@ -69,6 +94,7 @@ class EpisodeRunner:
         self.max_steps = int(cfg.eval.max_steps)
         self.on_demand = bool(cfg.eval.render_on_demand)
         self.render_s = 0.0
+        self._bound: EpisodeState | None = None  # the episode the simulator is set up for
 
     # -- observations ----------------------------------------------------------------------------
     def render(self, state: Any) -> np.ndarray:
@@ -89,84 +115,137 @@ class EpisodeRunner:
         self.render_s += time.perf_counter() - t0
         return obs.depth
 
+    # -- the simulator for one of several episodes ---------------------------------------------------
+    def bind(self, es: EpisodeState) -> None:
+        """Put the simulator in ``es``'s scene and latest pose (a no-op when it already is)."""
+        if self._bound is es and self.sim.scene_id == es.episode.scene_id:
+            return
+        if self.sim.scene_id != es.episode.scene_id:
+            self.sim.load_scene(es.episode.scene_id)
+        self.sim.set_state(es.states[-1])
+        self._bound = es
+
+    def _render_for(self, es: EpisodeState) -> Callable[[Any], np.ndarray]:
+        def render(state: Any) -> np.ndarray:
+            if self.sim.scene_id != es.episode.scene_id:
+                self.bind(es)
+            before = self.render_s
+            frame = self.render(state)
+            es.render_s += self.render_s - before
+            return frame
+        return render
+
     # -- one episode -----------------------------------------------------------------------------
     def _goal_target(self, episode: Any) -> Any:
         goals = [np.asarray(g.position, dtype=np.float64) for g in episode.goals]
         return goals[0] if len(goals) == 1 else goals
 
-    def run(self, episode: Any) -> dict:
-        sim, policy = self.sim, self.policy
+    def start(self, episode: Any) -> EpisodeState:
+        sim = self.sim
         t_start = time.perf_counter()
-        self.render_s = 0.0
         if sim.scene_id != episode.scene_id:
             sim.load_scene(episode.scene_id)
         state = sim.reset(episode.start_position, episode.start_rotation)
-        policy.reset(episode=episode, sim=sim)
+        self.policy.reset(episode=episode, sim=sim)
         goal = self._goal_target(episode)
         states = [state]
-        geo = [float(sim.geodesic_distance(state.position, goal))]
-        actions: list[int] = []
-        plans: list[dict] = []
-        collisions = 0
         cache = self.cfg.eval.history_cache_frames
         if not self.on_demand:
             cache = max(cache, int(self.cfg.policy.history_window) + 1)
-        history = SimFrameHistory(self.render, states, cache)
-        eager = not self.on_demand
-        if eager:
-            history.put(0, self.render(state))
-            history.renders += 1
-        stopped = False
-        call = 0
-        needs_depth = bool(getattr(policy, "needs_depth", False))
-        while not stopped and len(actions) < self.max_steps:
-            if policy.needs_observation or eager:
-                obs = history.frame(len(states) - 1)
-            else:
-                obs = EMPTY_FRAME
-            inp = PolicyInput(instruction=episode.instruction_text, step=len(actions), observation=obs,
-                              history=history, episode_id=str(episode.episode_id), state=states[-1],
-                              depth=self.render_depth(states[-1]) if needs_depth else None)
-            t0 = time.perf_counter()
-            plan = policy.plan(inp)
-            latency = plan.latency_s if plan.latency_s > 0 else time.perf_counter() - t0
-            u = plan.uncertainty
-            chosen = int(self.strategy.select(u, key=(str(episode.episode_id), call)))
-            n = truncate_at_stop(plan.actions, chosen)
-            n = min(n, self.max_steps - len(actions))
-            executed = 0
-            for a in plan.ids[:n]:
-                res = sim.step(int(a))
-                executed += 1
-                actions.append(int(a))
-                collisions += int(bool(res.collided))
-                states.append(res.state)
-                geo.append(float(sim.geodesic_distance(res.state.position, goal)))
-                if eager:
-                    history.put(len(states) - 1, self.render(res.state))
-                    history.renders += 1
-                if a == STOP:
-                    stopped = True
-                    break
-            plans.append({"step": len(actions) - executed, "actions": list(plan.actions),
-                          "uncertainty": [float(x) for x in u], "selected": chosen, "executed": executed,
-                          "latency_s": float(latency)})
-            call += 1
-        positions = [np.asarray(s.position, dtype=np.float64) for s in states]
-        metrics = episode_metrics(positions, geo, episode.reference_locations, stopped, actions=actions, plans=plans,
-                                  success_distance=self.cfg.eval.success_distance_m, dtw=self.cfg.eval.dtw)
+        es = EpisodeState(episode, goal, states, [float(sim.geodesic_distance(state.position, goal))],
+                          SimFrameHistory(lambda s: EMPTY_FRAME, states, cache), t_start)
+        es.history._render = self._render_for(es)
+        self._bound = es
+        if not self.on_demand:
+            es.history.put(0, self.render_state(es, state))
+            es.history.renders += 1
+        return es
+
+    def render_state(self, es: EpisodeState, state: Any) -> np.ndarray:
+        return es.history._render(state)
+
+    def done(self, es: EpisodeState) -> bool:
+        return es.stopped or len(es.actions) >= self.max_steps
+
+    def policy_input(self, es: EpisodeState) -> PolicyInput:
+        """The next call's input (renders the current frame / depth where the policy uses them)."""
+        self.bind(es)
+        if self.policy.needs_observation or not self.on_demand:
+            obs = es.history.frame(len(es.states) - 1)
+        else:
+            obs = EMPTY_FRAME
+        depth = None
+        if getattr(self.policy, "needs_depth", False):
+            before = self.render_s
+            depth = self.render_depth(es.states[-1])
+            es.render_s += self.render_s - before
+        return PolicyInput(instruction=es.episode.instruction_text, step=len(es.actions), observation=obs,
+                           history=es.history, episode_id=str(es.episode.episode_id), state=es.states[-1],
+                           depth=depth)
+
+    def advance(self, es: EpisodeState, plan: Any, latency: float) -> None:
+        """Execute the prefix of ``plan`` the strategy picks (cut at a stop and at the step limit)."""
+        self.bind(es)
+        sim = self.sim
+        u = plan.uncertainty
+        chosen = int(self.strategy.select(u, key=(str(es.episode.episode_id), es.call)))
+        n = truncate_at_stop(plan.actions, chosen)
+        n = min(n, self.max_steps - len(es.actions))
+        executed = 0
+        for a in plan.ids[:n]:
+            res = sim.step(int(a))
+            executed += 1
+            es.actions.append(int(a))
+            es.collisions += int(bool(res.collided))
+            es.states.append(res.state)
+            es.geo.append(float(sim.geodesic_distance(res.state.position, es.goal)))
+            if not self.on_demand:
+                es.history.put(len(es.states) - 1, self.render_state(es, res.state))
+                es.history.renders += 1
+            if a == STOP:
+                es.stopped = True
+                break
+        es.plans.append({"step": len(es.actions) - executed, "actions": list(plan.actions),
+                         "uncertainty": [float(x) for x in u], "selected": chosen, "executed": executed,
+                         "latency_s": float(latency)})
+        es.call += 1
+
+    def finish(self, es: EpisodeState) -> dict:
+        episode = es.episode
+        positions = [np.asarray(s.position, dtype=np.float64) for s in es.states]
+        metrics = episode_metrics(positions, es.geo, episode.reference_locations, es.stopped, actions=es.actions,
+                                  plans=es.plans, success_distance=self.cfg.eval.success_distance_m,
+                                  dtw=self.cfg.eval.dtw)
+        if self._bound is es:
+            self._bound = None
         return make_record(
-            episode=episode, positions=positions, rotations=[np.asarray(s.rotation) for s in states],
-            geodesic_to_goal=geo, actions=actions, stop_called=stopped, plans=plans, metrics=metrics,
-            extra={"collisions": collisions, "renders": history.renders, "render_s": self.render_s,
-                   "elapsed_s": time.perf_counter() - t_start, "policy": policy.name,
+            episode=episode, positions=positions, rotations=[np.asarray(s.rotation) for s in es.states],
+            geodesic_to_goal=es.geo, actions=es.actions, stop_called=es.stopped, plans=es.plans, metrics=metrics,
+            extra={"collisions": es.collisions, "renders": es.history.renders, "render_s": es.render_s,
+                   "elapsed_s": time.perf_counter() - es.t_start, "policy": self.policy.name,
                    "strategy": self.strategy.name},
         )
 
+    def run(self, episode: Any) -> dict:
+        self.render_s = 0.0
+        es = self.start(episode)
+        while not self.done(es):
+            inp = self.policy_input(es)
+            t0 = time.perf_counter()
+            plan = self.policy.plan(inp)
+            latency = plan.latency_s if plan.latency_s > 0 else time.perf_counter() - t0
+            self.advance(es, plan, latency)
+        return self.finish(es)
+
 
 def run_episodes(runner: EpisodeRunner, episodes: Sequence[Any], write: Callable[[dict], None],
-                 progress: Callable[[dict], None] | None = None) -> int:
-    """Run ``episodes`` in order, handing each record to ``write`` as soon as it is finished."""
+                 progress: Callable[[dict], None] | None = None, batch: int = 1) -> int:
+    """Run ``episodes``, handing each record to ``write`` as soon as it is finished; ``batch > 1``
+    advances that many episodes at once with batched policy calls (:func:`.batched.run_batched`)."""
+    if batch > 1 and len(episodes) > 1:
+        from .batched import run_batched
+
+        return run_batched(runner, episodes, write, progress, batch)
     n = 0
     for ep in episodes:
         rec = runner.run(ep)

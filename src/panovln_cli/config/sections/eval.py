@@ -11,6 +11,7 @@ from ._base import Section
 SUCCESS_DISTANCE_M = 3.0
 MAX_EPISODE_STEPS = 500
 ORACLE_STOP_RADIUS_M = 0.5  # the oracle stops this close to the goal (well inside 3.0 m)
+EVAL_BATCH = 8  # episodes in flight per process: the tiny CPU policy's calls batch well up to ~8-16
 HISTORY_CACHE_FRAMES = 16  # rendered history frames kept per episode (policies resample nearby ones)
 
 
@@ -18,6 +19,9 @@ class EvalConfig(Section):
     success_distance_m: float = Field(SUCCESS_DISTANCE_M, gt=0)
     max_steps: int = Field(MAX_EPISODE_STEPS, ge=1, description="executed actions per episode (stop included)")
     workers: int = Field(1, ge=1, description="local worker processes (episodes sharded by scene)")
+    batch: int = Field(EVAL_BATCH, ge=1, description="episodes advanced together per process, their policy "
+                       "calls run as one batched forward (1 = one episode at a time; reference policies "
+                       "always run one at a time); records do not depend on it")
     dtw: Literal["exact", "fastdtw"] = "exact"
     render_on_demand: bool = Field(
         True, description="render only where used (current frame at each replan, history frames when "
