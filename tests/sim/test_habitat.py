@@ -217,3 +217,36 @@ def test_real_habitat_erp_is_heading_centred():
     centre = float(np.median(erp.depth[120:136, 248:264]))
     assert centre == pytest.approx(float(np.median(pin.depth[28:36, 28:36])), rel=0.1)
     sim.close()
+
+
+def test_collision_comes_from_the_step_observations_as_habitat_sim_returns_it(fake_hs, scene):
+    """habitat-sim reports a collision only as ``obs["collided"]`` from ``Simulator.step``."""
+    from panovln_cli.sim.habitat import HabitatSimulator
+
+    sim = HabitatSimulator(_cfg(scene))
+    sim.load_scene("mp3d/X/X.glb")
+    sim.reset([0, 0, -4.9], [0, 0, 0, 1])
+    raw = sim._sim
+    assert not hasattr(raw, "previous_step_collided")  # habitat-lab's wrapper has it, habitat-sim does not
+    obs = raw.step("move_forward")
+    assert obs["collided"] is True
+    sim.reset([0, 0, -4.9], [0, 0, 0, 1])
+    assert sim.step(FORWARD).collided
+    assert not sim.step(LEFT).collided
+
+
+def test_set_state_rejections_are_wrapped_like_habitat_sims_validators(fake_hs, scene):
+    from panovln_cli.sim.habitat import HabitatSimulator
+
+    sim = HabitatSimulator(_cfg(scene))
+    sim.load_scene("mp3d/X/X.glb")
+    raw_agent = sim._sim.get_agent(0)
+    bad = fake_hs.agent.AgentState()
+    bad.position = np.array([np.nan, 0, 0], np.float32)
+    with pytest.raises(ValueError, match="non-finite"):
+        raw_agent.set_state(bad)  # the fake refuses what habitat-sim's attr validators refuse
+    with pytest.raises(SimulatorError, match="unit quaternion"):
+        sim.reset([0, 0, 0], [0, 0, 0, 2.0])
+    with pytest.raises(SimulatorError, match="finite"):
+        sim.reset([0, float("inf"), 0], [0, 0, 0, 1])
+    sim.reset([0, 0, 0], [0, 0, 0, 1])  # a valid state still works afterwards

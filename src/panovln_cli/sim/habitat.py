@@ -124,7 +124,11 @@ class HabitatSimulator:
         s = self.hs.agent.AgentState()
         s.position = p.astype(np.float32)
         s.rotation = hc.to_habitat_rotation(self.hs, state.rotation)
-        self._agent().set_state(s, reset_sensors=True)
+        try:
+            self._agent().set_state(s, reset_sensors=True)
+        except ValueError as e:  # habitat-sim's AgentState validators: non-finite / non-unit rotation
+            raise SimulatorError(f"habitat-sim rejected the agent state: {e}", where="set_state",
+                                 fix="pass a finite [x, y, z] position and a unit quaternion [x, y, z, w]") from e
         self._placed = True
 
     def step(self, action: int) -> StepResult:
@@ -137,8 +141,8 @@ class HabitatSimulator:
             raise SimulatorError(f"unknown action id {action}", fix="use 0 stop, 1 forward, 2 left, 3 right")
         if not self._placed:
             self.get_state()  # raises the clear error
-        sim.step(name)
-        return StepResult(self.get_state(), collided=bool(getattr(sim, "previous_step_collided", False)))
+        obs = sim.step(name)  # habitat-sim puts Agent.act's collision flag into the observations
+        return StepResult(self.get_state(), collided=bool(obs.get("collided", False)))
 
     # ------------------------------------------------------------------ rendering
     def _observe(self, state: AgentState | None) -> dict:

@@ -2,11 +2,16 @@
 tiny analytic world behind them, so our habitat backend runs without habitat-sim installed.
 
 Mirrored names: SimulatorConfiguration, Configuration, Simulator (get_agent, step,
-get_sensor_observations, previous_step_collided, pathfinder, recompute_navmesh, reconfigure,
-close), CameraSensorSpec, EquirectangularSensorSpec, SensorType, SensorSubType, NavMeshSettings,
+get_sensor_observations, pathfinder, recompute_navmesh, reconfigure, close), CameraSensorSpec, EquirectangularSensorSpec, SensorType, SensorSubType, NavMeshSettings,
 PathFinder, ShortestPath, MultiGoalShortestPath; ``agent`` (AgentConfiguration, AgentState,
 ActionSpec, ActuationSpec); ``utils.common`` (quat_from_coeffs, quat_to_coeffs); ``nav``.
 Spec objects use ``__slots__`` so a misspelt attribute fails as it does on habitat's bindings.
+
+Behaviour mirrored from habitat-sim's source (``simulator.py``, ``agent/agent.py``,
+``utils/validators.py``): ``Simulator.step(action)`` returns the sensor observations plus
+``"collided"`` (what ``Agent.act`` returned); there is no ``previous_step_collided`` attribute
+(that is habitat-lab's wrapper). ``Agent.set_state`` runs the ``AgentState`` validators first and
+raises ``ValueError`` for non-finite positions and non-unit quaternions (relative tolerance 1e-4).
 
 The world: a navigable square ``[-HALF, HALF]²`` at y = 0 (convex, so geodesic = Euclidean),
 a red marker at ``MARKER`` and, for depth, a sphere of radius ``DEPTH_RADIUS`` around the camera
@@ -145,9 +150,20 @@ class _Agent:
 
     def set_state(self, state: AgentState, reset_sensors: bool = True, infer_sensor_states: bool = True,
                   is_initial: bool = False) -> None:
+        _validate_state(state)  # habitat-sim: attr.validate(state) -> all_is_finite, is_unit_length
         self.state = AgentState()
         self.state.position = np.array(state.position, dtype=np.float32)
         self.state.rotation = state.rotation
+
+
+def _validate_state(state: AgentState) -> None:
+    pos = np.asarray(state.position, dtype=np.float64)
+    if not np.all(np.isfinite(pos)):
+        raise ValueError(f"{pos} contains non-finite values which are forbidden in the position of {state}")
+    q = state.rotation
+    coeffs = quat_to_coeffs(q) if hasattr(q, "w") else np.asarray(q, dtype=np.float64)
+    if not np.all(np.isfinite(coeffs)) or not np.isclose(np.linalg.norm(coeffs), 1.0, rtol=1e-4, atol=0):
+        raise ValueError(f"{coeffs} is not a unit length vector which is required for rotation of {state}")
 
 
 def _heading(q) -> float:
@@ -169,7 +185,6 @@ class Simulator:
             raise TypeError("expected habitat_sim.Configuration")
         self.config = config
         self._agents = [_Agent(a) for a in config.agents]
-        self.previous_step_collided = False
 
     def get_agent(self, agent_id: int) -> _Agent:
         return self._agents[agent_id]
@@ -193,7 +208,7 @@ class Simulator:
                 new[[0, 2]] = np.clip(target[[0, 2]], -HALF, HALF)
             else:
                 new = p
-            self.previous_step_collided = not inside
+            collided = not inside
             ag.state.position = new.astype(np.float32)
         elif spec.name in ("turn_left", "turn_right"):
             from .utils.common import quat_from_coeffs
@@ -201,10 +216,12 @@ class Simulator:
             sign = 1.0 if spec.name == "turn_left" else -1.0
             h2 = h + sign * math.radians(spec.actuation.amount)
             ag.state.rotation = quat_from_coeffs([0.0, math.sin(h2 / 2), 0.0, math.cos(h2 / 2)])
-            self.previous_step_collided = False
+            collided = False
         else:
             raise KeyError(action)
-        return self.get_sensor_observations()
+        obs = self.get_sensor_observations()
+        obs["collided"] = collided  # habitat-sim: agent_observation["collided"] = collided_dict[agent_id]
+        return obs
 
     def get_sensor_observations(self, agent_ids=0) -> dict:
         ag = self._agents[0]
