@@ -60,7 +60,7 @@ def test_connects_with_real_api_names(driver_factory):
     make("robot.dds_domain=0", "robot.network_interface=enp2s0")
     w = fake.world()
     assert w.initialized == (0, "enp2s0")
-    assert [c[1] for c in w.calls[:3]] == ["ChannelFactoryInitialize", "SetTimeout", "Init"]
+    assert [c[1] for c in w.calls[:5]] == ["ChannelFactoryInitialize", "SetTimeout", "Init", "SetTimeout", "Init"]
     assert "rt/sportmodestate" in w.subscribers
 
 
@@ -202,3 +202,27 @@ def test_go2_robot_in_a_trial_loop_aborts_on_fault(driver_factory, tmp_path):
     robot.close()
     assert res.reason == "abort" and "step time exceeded" in res.detail
     assert w.calls_named("Damp") and res.steps >= 1
+
+
+def test_fault_stop_within_half_a_second_when_the_sport_service_does_not_answer(driver_factory, caplog):
+    """StopMove/Damp wait for a reply up to SetTimeout in the real client; the stop path must not."""
+    make, fake = driver_factory
+    d = make("robot.sdk_timeout_s=3")  # the motion client's long reply timeout
+    w = fake.world()
+    assert [c[2] for c in w.calls_named("SetTimeout")] == [(3.0,), (0.2,)]  # motion client, stop client
+    w.service_unresponsive = True  # every _Call blocks for its client's timeout, then returns 3104
+    t0 = time.monotonic()
+    with caplog.at_level("ERROR", logger="panovln_cli.robot.go2"):
+        d.fault_stop("injected")
+    stop, damp = _stop_delay(w, t0)
+    assert stop < 0.5 and damp < 0.5  # the documented promise: both requests sent within 0.5 s
+    assert "StopMove returned code 3104" in caplog.text and "Damp returned code 3104" in caplog.text
+
+
+def test_non_zero_stop_codes_are_logged(driver_factory, caplog):
+    make, fake = driver_factory
+    d = make()
+    fake.world().reply_code = 3202  # RPC_ERR_SERVER_INTERNAL
+    with caplog.at_level("ERROR", logger="panovln_cli.robot.go2"):
+        d.stop_move()
+    assert "StopMove returned code 3202" in caplog.text

@@ -7,7 +7,10 @@ action (it is done within 0.1 m / 0.1 rad) carries into the next instead of accu
 
 Safety: stale odometry, an exceeded step time, an exception (or an SDK call that hangs) ->
 ``StopMove`` and ``Damp`` within 0.5 s, by the control loop or, if that is stuck, the watchdog
-thread; Ctrl-C -> ``StopMove``. The SDK is imported into the module-level names below on first
+thread; Ctrl-C -> ``StopMove``. ``StopMove`` and ``Damp`` wait for the sport service's reply up to
+the client's ``SetTimeout`` (``robot.sdk_timeout_s``, 10 s), so the stop path has its own
+``SportClient`` with ``robot.stop_timeout_s`` (0.2 s): both requests go out within 0.5 s even when
+the service does not answer; non-zero return codes are logged. The SDK is imported into the module-level names below on first
 use, so tests substitute a fake package that mirrors its API (``tests/fakes/unitree_sdk2py``).
 """
 
@@ -29,6 +32,7 @@ ChannelSubscriber: Any = None
 SportClient: Any = None
 SportModeState_: Any = None
 ODOMETRY_TOPIC = "rt/sportmodestate"
+RPC_ERR_CLIENT_API_TIMEOUT = 3104  # unitree_sdk2py/rpc/internal.py: no reply within the client's timeout
 INSTALL_HINT = ('pip install "panovln[robot]"  (unitree-sdk2 needs cyclonedds==0.10.2, whose wheels exist only '
                 "for Python <= 3.10 on x86-64; elsewhere build Cyclone DDS 0.10.x from source and set "
                 "CYCLONEDDS_HOME before installing)")
@@ -109,6 +113,9 @@ class Go2Driver:
             self.sport = SportClient()
             self.sport.SetTimeout(rc.sdk_timeout_s)
             self.sport.Init()
+            self.stopper = SportClient()  # the stop path's own short reply timeout
+            self.stopper.SetTimeout(rc.stop_timeout_s)
+            self.stopper.Init()
             self.odom = Odometry()
             self.sub = ChannelSubscriber(ODOMETRY_TOPIC, SportModeState_)
             self.sub.Init(self.odom.handler, 10)
@@ -131,11 +138,19 @@ class Go2Driver:
         self._watchdog.start()
 
     # ------------------------------------------------------------------ safety
-    def stop_move(self) -> None:
+    def _stop_call(self, name: str) -> None:
+        """``StopMove`` / ``Damp`` on the stop client (waits at most ``robot.stop_timeout_s``); never raises."""
         try:
-            self.sport.StopMove()
-        except Exception as exc:  # pragma: no cover - nothing more we can do than to log
-            log.error("StopMove failed: %s", exc)
+            code = getattr(self.stopper, name)()
+        except Exception as exc:  # noqa: BLE001 - nothing more we can do than to log
+            log.error("%s failed: %s", name, exc)
+            return
+        if code not in (0, None):
+            hint = " (no reply within robot.stop_timeout_s)" if code == RPC_ERR_CLIENT_API_TIMEOUT else ""
+            log.error("%s returned code %s%s", name, code, hint)
+
+    def stop_move(self) -> None:
+        self._stop_call("StopMove")
 
     def fault_stop(self, reason: str) -> None:
         """StopMove + Damp, once per fault; safe from any thread."""
@@ -146,11 +161,8 @@ class Go2Driver:
                 return
             self._stopped_for_fault = True
         log.error("Go2 fault: %s -> StopMove + Damp", reason)
-        self.stop_move()
-        try:
-            self.sport.Damp()
-        except Exception as exc:  # pragma: no cover
-            log.error("Damp failed: %s", exc)
+        self._stop_call("StopMove")
+        self._stop_call("Damp")
 
     def _watch(self) -> None:
         stall = max(0.25, 3 * self.period)

@@ -32,6 +32,8 @@ class FakeWorld:
         self.move_error: Exception | None = None  # Move raises this
         self.move_hang_s = 0.0  # Move blocks this long (a stuck DDS write)
         self.speed_scale = 1.0  # < 1: the robot under-delivers commanded speed
+        self.service_unresponsive = False  # the sport service never replies: _Call waits its SetTimeout
+        self.reply_code = 0  # the code an answered StopMove / Damp returns
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 

@@ -55,6 +55,10 @@ class RobotConfig(Section):
     network_interface: str = "eth0"
     dds_domain: int = 0
     sdk_timeout_s: float = Field(10.0, gt=0, description="SportClient.SetTimeout")
+    stop_timeout_s: float = Field(0.2, gt=0, le=WATCHDOG_REACTION_S / 2,
+                                  description="reply wait of StopMove / Damp on the fault-stop path (a second "
+                                  "SportClient), so both go out within the 0.5 s promise even when the sport "
+                                  "service does not answer")
     kp: float = PD_KP
     kd: float = PD_KD
     max_vx: float = Field(MAX_VX_MPS, gt=0)

@@ -1,4 +1,11 @@
-"""Fake of ``unitree_sdk2py.go2.sport.sport_client`` (SportClient API subset used by panovln)."""
+"""Fake of ``unitree_sdk2py.go2.sport.sport_client`` (SportClient API subset used by panovln).
+
+As in the real client (``rpc/client.py``): ``Move`` is sent without waiting for a reply
+(``_CallNoReply``); ``StopMove``, ``Damp``, ``StandUp`` and ``BalanceStand`` are ``_Call``s that send
+the request and then wait up to the ``SetTimeout`` value for the service's reply. When the sport
+service does not answer (``world().service_unresponsive``) they block that long and return
+``RPC_ERR_CLIENT_API_TIMEOUT`` (3104), and the robot has not acknowledged the command.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +14,9 @@ import time
 from ... import _fake_world
 
 SPORT_SERVICE_NAME = "sport"
+RPC_OK = 0
+RPC_ERR_CLIENT_API_NOT_REG = 3103
+RPC_ERR_CLIENT_API_TIMEOUT = 3104
 
 
 class SportClient:
@@ -33,26 +43,31 @@ class SportClient:
         if w.move_error is not None:
             raise w.move_error
         if not self._inited:
-            return 3102  # RPC_ERR_CLIENT_API_NOT_REG: Init() was never called
+            return RPC_ERR_CLIENT_API_NOT_REG  # Init() was never called
         w.move(vx, vy, vyaw)
         return 0
 
-    def StopMove(self) -> int:
+    def _call(self, name: str, apply=None) -> int:
+        """A request that waits for the reply: sent at once, answered or timed out after ``_timeout``."""
         w = _fake_world.world()
-        w.record("StopMove")
-        w.stop_move()
-        return 0
+        w.record(name)  # the request is on the wire from here
+        if w.service_unresponsive:
+            time.sleep(self._timeout)
+            return RPC_ERR_CLIENT_API_TIMEOUT
+        if not self._inited:
+            return RPC_ERR_CLIENT_API_NOT_REG
+        if apply is not None:
+            apply()
+        return w.reply_code
+
+    def StopMove(self) -> int:
+        return self._call("StopMove", _fake_world.world().stop_move)
 
     def Damp(self) -> int:
-        w = _fake_world.world()
-        w.record("Damp")
-        w.damp()
-        return 0
+        return self._call("Damp", _fake_world.world().damp)
 
     def StandUp(self) -> int:
-        _fake_world.world().record("StandUp")
-        return 0
+        return self._call("StandUp")
 
     def BalanceStand(self) -> int:
-        _fake_world.world().record("BalanceStand")
-        return 0
+        return self._call("BalanceStand")
