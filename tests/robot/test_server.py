@@ -10,6 +10,7 @@ from fastapi.testclient import TestClient
 from robot_helpers import ScriptedPolicy, erp
 
 from panovln_cli.config import load_config
+from panovln_cli.erp import resize
 from panovln_cli.robot.protocol import encode_jpeg
 from panovln_cli.robot.server import create_app
 
@@ -68,7 +69,8 @@ def test_session_history_kept_and_bounded():
     assert len(last.history.frames) == 5  # only the latest frames are retained
     with pytest.raises(IndexError):
         last.history.frame(0)
-    np.testing.assert_array_equal(last.history.frame(7), last.observation)
+    # history frames are stored at the policy's history size (policy.history_erp_size), not as they arrive
+    np.testing.assert_array_equal(last.history.frame(7), resize(last.observation, 448, 224))
     assert pol.resets == 1
 
 

@@ -18,8 +18,10 @@ HEALTH_PATH = f"/{API_VERSION}/health"
 RESET_PATH = f"/{API_VERSION}/reset"
 JPEG_MAGIC = b"\xff\xd8\xff"
 MAX_SESSION_CHARS = 128
+SESSION_PATTERN = r"^[A-Za-z0-9_.:\-]+$"  # one rule for /v1/plan and /v1/reset
 MAX_INSTRUCTION_CHARS = 4096
-ASPECT_TOLERANCE_PX = 1  # |W - 2H| allowed (odd encoder sizes)
+MAX_STEP = 1_000_000  # 'step' is an int in [0, MAX_STEP] (README, openapi.json)
+ASPECT_TOLERANCE_PX = 1  # |W - 2H| allowed (odd encoder sizes); such frames are resized to exactly 2:1
 
 
 class ProtocolError(ValueError):
@@ -40,9 +42,9 @@ class PlanRequest(_Model):
     """The form fields of ``POST /v1/plan`` (the image travels beside them)."""
 
     instruction: str = Field(min_length=1, max_length=MAX_INSTRUCTION_CHARS)
-    session: str = Field(min_length=1, max_length=MAX_SESSION_CHARS, pattern=r"^[A-Za-z0-9_.:\-]+$")
+    session: str = Field(min_length=1, max_length=MAX_SESSION_CHARS, pattern=SESSION_PATTERN)
     reset: bool = False
-    step: int = Field(ge=0, le=1_000_000)
+    step: int = Field(ge=0, le=MAX_STEP)
 
     @field_validator("instruction")
     @classmethod
@@ -50,6 +52,12 @@ class PlanRequest(_Model):
         if not v.strip():
             raise ValueError("instruction is blank")
         return v
+
+
+class ResetRequest(_Model):
+    """``POST /v1/reset``: the same session rule as ``/v1/plan``."""
+
+    session: str = Field(min_length=1, max_length=MAX_SESSION_CHARS, pattern=SESSION_PATTERN)
 
 
 class PlanResponse(_Model):
@@ -91,8 +99,43 @@ def is_erp_shape(width: int, height: int) -> bool:
     return height > 0 and abs(width - 2 * height) <= ASPECT_TOLERANCE_PX
 
 
-def decode_jpeg(data: bytes) -> np.ndarray:
-    """JPEG bytes -> RGB uint8 (H, W, 3); raises :class:`ProtocolError` for anything else."""
+# SOFn markers carry the frame size; C4 (DHT), C8 (JPG extension) and CC (DAC) share the range
+_SOF_MARKERS = frozenset(range(0xC0, 0xD0)) - {0xC4, 0xC8, 0xCC}
+
+
+def jpeg_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) from the JPEG's frame header (SOFn), without decoding; None if there is none."""
+    i, n = 2, len(data)
+    while i + 4 <= n:
+        if data[i] != 0xFF:
+            return None
+        marker = data[i + 1]
+        if marker == 0xFF:  # fill byte
+            i += 1
+            continue
+        if marker in (0x01, *range(0xD0, 0xD8)):  # standalone markers
+            i += 2
+            continue
+        if marker in (0xD9, 0xDA):  # end of image / start of scan before any frame header
+            return None
+        length = int.from_bytes(data[i + 2:i + 4], "big")
+        if length < 2:
+            return None
+        if marker in _SOF_MARKERS:
+            if i + 9 > n:
+                return None
+            height = int.from_bytes(data[i + 5:i + 7], "big")
+            width = int.from_bytes(data[i + 7:i + 9], "big")
+            return width, height
+        i += 2 + length
+    return None
+
+
+def decode_jpeg(data: bytes, max_pixels: int | None = None) -> np.ndarray:
+    """JPEG bytes -> RGB uint8 (H, W, 3); raises :class:`ProtocolError` for anything else.
+
+    The size is read from the frame header first: more than ``max_pixels`` (``robot.max_pixels``)
+    is a 413 and a wrong aspect ratio a 422, both before any pixel is decoded."""
     import cv2
 
     if not data:
@@ -100,16 +143,31 @@ def decode_jpeg(data: bytes) -> np.ndarray:
     if not data.startswith(JPEG_MAGIC):
         raise ProtocolError("invalid image", "the 'image' part is not a JPEG (bad magic bytes); "
                             "send the panorama encoded as image/jpeg", 415)
+    size = jpeg_size(data)
+    if size is None or size[0] == 0 or size[1] == 0:
+        raise ProtocolError("invalid image", "the JPEG has no valid frame header (truncated or corrupt)", 400)
+    w, h = size
+    if max_pixels is not None and w * h > max_pixels:
+        raise ProtocolError("image too large", f"the panorama is {w}x{h} = {w * h} pixels, more than "
+                            f"robot.max_pixels = {max_pixels}; send it smaller (e.g. 960x480; the client's "
+                            "robot.send_width does that)", 413)
+    if not is_erp_shape(w, h):
+        raise ProtocolError("invalid image", f"the panorama must be equirectangular with width = 2 x height "
+                            f"(+-{ASPECT_TOLERANCE_PX} px); got {w}x{h}", 422)
     buf = np.frombuffer(data, dtype=np.uint8)
     rgb_flag = getattr(cv2, "IMREAD_COLOR_RGB", None)  # OpenCV >= 4.10 decodes straight to RGB
     img = cv2.imdecode(buf, rgb_flag if rgb_flag is not None else cv2.IMREAD_COLOR)
-    if img is None or img.ndim != 3 or img.shape[0] == 0:
+    if img is None or img.ndim != 3 or img.shape[:2] != (h, w):
         raise ProtocolError("invalid image", "the JPEG could not be decoded (truncated or corrupt)", 400)
-    h, w = img.shape[:2]
-    if not is_erp_shape(w, h):
-        raise ProtocolError("invalid image", f"the panorama must be equirectangular with width = 2 x height; "
-                            f"got {w}x{h}", 422)
     return img if rgb_flag is not None else cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def exact_erp(rgb: np.ndarray) -> np.ndarray:
+    """A W = 2H +- 1 panorama resized to exactly 2H x H (what the policy requires); 2:1 frames as they are."""
+    from ..erp import resize
+
+    h, w = rgb.shape[:2]
+    return rgb if w == 2 * h else resize(rgb, 2 * h, h)
 
 
 def encode_jpeg(rgb: np.ndarray, quality: int = 90) -> bytes:

@@ -14,6 +14,7 @@ import os
 from typing import Any
 
 from ..errors import ConfigError, ServerError
+from .openapi import openapi_schema
 from .protocol import (
     HEALTH_PATH,
     PLAN_PATH,
@@ -21,6 +22,7 @@ from .protocol import (
     HealthResponse,
     PlanRequest,
     ProtocolError,
+    ResetRequest,
     ResetResponse,
     decode_jpeg,
     parse_bool,
@@ -63,7 +65,7 @@ class BodyLimitMiddleware:
                 seen += len(message.get("body", b""))
                 if seen > self.limit:
                     too_large = True
-                    raise _BodyTooLarge()
+                    raise _BodyTooLarge(self.limit)
             return message
 
         started = False
@@ -76,13 +78,17 @@ class BodyLimitMiddleware:
 
         try:
             await self.app(scope, limited_receive, tracking_send)
-        except _BodyTooLarge:
+        except _BodyTooLarge as exc:
             if not started:
-                await _send_json(send, 413, "request too large", f"body exceeds {self.limit} bytes")
+                await _send_json(send, 413, exc.error, exc.detail)
 
 
-class _BodyTooLarge(Exception):
-    pass
+class _BodyTooLarge(ProtocolError):
+    """Raised by the body reader when a streamed (e.g. chunked) body passes the limit: a 413 wherever
+    it surfaces (the app's ProtocolError handler or, past it, the middleware)."""
+
+    def __init__(self, limit: int):
+        super().__init__("request too large", f"body exceeds {limit} bytes (robot.max_request_mb)", 413)
 
 
 async def _send_json(send: Any, status: int, error: str, detail: str) -> None:
@@ -116,8 +122,12 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
     svc = service or PlanService(policy, cfg, model_id=model_id)
     token = token if token is not None else _token_from_cfg(cfg)
     limit = int(cfg.robot.max_request_mb * 1024 * 1024)
-    app = FastAPI(title="panovln policy server", version="1", docs_url=None, redoc_url=None, openapi_url=None)
+    max_pixels = int(cfg.robot.max_pixels)
+    app = FastAPI(title="panovln policy server", version="1", docs_url=None, redoc_url=None,
+                  openapi_url="/openapi.json")
     app.state.service = svc
+    schema = openapi_schema(cfg, auth=token is not None)
+    app.openapi = lambda: schema  # the hand-written contract (the routes read the form themselves)
 
     def err(status: int, error: str, detail: str) -> JSONResponse:
         return JSONResponse({"error": error, "detail": detail}, status_code=status)
@@ -133,7 +143,10 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
     @app.exception_handler(StarletteHTTPException)
     async def _http(_: Request, exc: StarletteHTTPException) -> JSONResponse:
         names = {404: "not found", 405: "method not allowed"}
-        return err(exc.status_code, names.get(exc.status_code, "http error"), str(exc.detail))
+        resp = err(exc.status_code, names.get(exc.status_code, "http error"), str(exc.detail))
+        for name, value in (exc.headers or {}).items():  # e.g. the 405's Allow
+            resp.headers[name] = value
+        return resp
 
     @app.exception_handler(Exception)
     async def _internal(_: Request, exc: Exception) -> JSONResponse:  # the server keeps serving
@@ -155,8 +168,8 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
             raise ProtocolError("invalid request", "send a multipart/form-data body with the fields "
                                 "image, instruction, session, reset, step", 415)
         try:
-            return await request.form(max_files=2, max_fields=16, max_part_size=limit)
-        except _BodyTooLarge:
+            return await request.form(max_files=2, max_fields=16, max_part_size=limit or 1024 * 1024)
+        except ProtocolError:  # the body limit (413) on a streamed body
             raise
         except Exception as exc:  # malformed multipart
             raise ProtocolError("invalid request", f"cannot parse the form: {exc}", 400) from exc
@@ -188,7 +201,7 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
         except ValidationError as exc:
             raise ProtocolError("invalid request", _describe(exc.errors()), 422) from None
         data = await image_part.read()
-        resp = await run_in_threadpool(lambda: svc.plan(req, decode_jpeg(data)))  # one thread hop
+        resp = await run_in_threadpool(lambda: svc.plan(req, decode_jpeg(data, max_pixels)))  # one thread hop
         return resp.model_dump()
 
     @app.post(RESET_PATH)
@@ -199,14 +212,22 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
         if ctype.startswith("application/json"):
             try:
                 body = await request.json()
+            except ProtocolError:
+                raise
             except Exception:
                 raise ProtocolError("invalid request", "the body is not valid JSON", 400) from None
             session = body.get("session") if isinstance(body, dict) else None
         else:
             form = await read_form(request)
             session = form.get("session")
-        if not isinstance(session, str) or not session:
+        if session is None:
             raise ProtocolError("missing fields", "the request lacks 'session'", 422)
+        if not isinstance(session, str):
+            raise ProtocolError("invalid request", "'session' must be a text field", 422)
+        try:
+            session = ResetRequest(session=session).session  # the same rule as /v1/plan
+        except ValidationError as exc:
+            raise ProtocolError("invalid request", _describe(exc.errors()), 422) from None
         existed = svc.reset(session)
         return ResetResponse(session=session, existed=existed).model_dump()
 

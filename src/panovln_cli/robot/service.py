@@ -14,8 +14,9 @@ from typing import Any
 import numpy as np
 
 from ..cge import ExecutionStrategy, make_strategy, truncate_at_stop
+from ..erp import resize
 from ..policy.base import ListHistory, PolicyInput
-from .protocol import PlanRequest, PlanResponse, ProtocolError
+from .protocol import PlanRequest, PlanResponse, ProtocolError, exact_erp
 
 # u_i = -log q_i(a) is +inf when q_i(a) = 0; strict JSON has no infinity, so it travels capped
 # (any cap far above the CGE budget gives the same E).
@@ -66,6 +67,11 @@ class PlanService:
         self.strategy = strategy or make_strategy(cfg.cge)
         self.keep = int(cfg.robot.session_history)
         self.max_sessions = int(cfg.robot.max_sessions)
+        # history frames are stored at the size the policy encodes them (policy.history_erp_size),
+        # never at the arrival size: memory per session is bounded by the config alone
+        pol = cfg.policy
+        size = pol.history_erp_size if pol.observation == "erp" else pol.current_erp_size  # perspective: sampled later
+        self.history_size = tuple(int(v) for v in size)
         self._sessions: OrderedDict[str, Session] = OrderedDict()
         self._trials = itertools.count(1)
         self._model_lock = threading.Lock()  # serialises policy calls (one GPU, one model)
@@ -80,16 +86,28 @@ class PlanService:
         with self._sessions_lock:
             return self._sessions.pop(session, None) is not None
 
+    def memory_bound_bytes(self) -> int:
+        """Upper bound of the stored history pixels: sessions x frames x one history frame."""
+        w, h = self.history_size
+        return self.max_sessions * self.keep * w * h * 3
+
+    def stored_bytes(self) -> int:
+        with self._sessions_lock:
+            return sum(f.nbytes for sess in self._sessions.values() for f in sess.history.frames)
+
+    def _install(self, name: str, sess: Session) -> None:
+        with self._sessions_lock:
+            self._sessions[name] = sess
+            self._sessions.move_to_end(name)
+            while len(self._sessions) > self.max_sessions:
+                self._sessions.popitem(last=False)
+
     def _session_for(self, req: PlanRequest) -> Session:
+        """The session this call plans in; a reset builds a new one that is installed only on success."""
         with self._sessions_lock:
             if req.reset:
                 episode = SessionEpisode(f"{req.session}#{next(self._trials)}", req.instruction)
-                sess = Session(req.instruction, episode=episode, step=req.step)
-                self._sessions[req.session] = sess
-                self._sessions.move_to_end(req.session)
-                while len(self._sessions) > self.max_sessions:
-                    self._sessions.popitem(last=False)
-                return sess
+                return Session(req.instruction, episode=episode, step=req.step)
             sess = self._sessions.get(req.session)
             if sess is None:
                 raise ProtocolError("unknown session", f"session {req.session!r} is not open on this server; "
@@ -105,20 +123,27 @@ class PlanService:
 
     # ------------------------------------------------------------------ planning
     def plan(self, req: PlanRequest, image: np.ndarray) -> PlanResponse:
+        """One policy call. A call that fails (the policy raises) leaves the session as it was."""
+        image = exact_erp(image)  # W = 2H +- 1 is accepted and resized to exactly 2:1
         sess = self._session_for(req)
+        stored = resize(image, *self.history_size)
         with self._model_lock:
             if req.reset:  # this session's new trial only: other sessions keep their state
                 self.policy.reset(episode=sess.episode, sim=None)
-            sess.history.append(image, keep=self.keep)
-            sess.step = req.step
+            # the call works on a copy of the history (frame references, no pixel copies)
+            history = ListHistory(list(sess.history.frames), sess.history.offset)
+            history.append(stored, keep=self.keep)
             inp = PolicyInput(instruction=sess.instruction, step=req.step, observation=image,
-                              history=sess.history, episode_id=sess.episode.episode_id, state=None)
+                              history=history, episode_id=sess.episode.episode_id, state=None)
             t0 = time.perf_counter()
             plan = self.policy.plan(inp)
             latency = time.perf_counter() - t0
             call = sess.calls
+            sess.history, sess.step = history, req.step  # commit only after the policy answered
             sess.calls += 1
             sess.last_used = time.monotonic()
+            if req.reset:
+                self._install(req.session, sess)
         u = [float(x) for x in np.asarray(plan.uncertainty, dtype=np.float64)]
         e = truncate_at_stop(plan.actions, self.strategy.select(u, key=(req.session, call)))
         wire_u = [min(x, MAX_WIRE_UNCERTAINTY) if not math.isnan(x) else MAX_WIRE_UNCERTAINTY for x in u]

@@ -21,6 +21,7 @@ MIN_CONTROL_HZ = 10.0  # Move is fire-and-forget and lasts ~1 s
 WATCHDOG_REACTION_S = 0.5  # stale odometry / exceeded step time / exception -> StopMove within this
 # robot server
 SERVER_HISTORY_FRAMES = 100  # latest frames kept per session (the history rule samples from them)
+MAX_PIXELS = 4096 * 2048  # per image: a 4096x2048 panorama (the policy uses 960x480, the camera 1920x960)
 DEFAULT_PORT = 8765
 # camera (Insta360 X-series UVC mode)
 CAMERA_SIZE = (1920, 960)
@@ -33,6 +34,8 @@ class RobotConfig(Section):
     port: int = Field(DEFAULT_PORT, ge=0, le=65535)
     token_env: str | None = Field(None, description="env var holding the bearer token")
     max_request_mb: float = Field(8.0, gt=0)
+    max_pixels: int = Field(MAX_PIXELS, ge=1, description="decoded pixels per image (W x H), checked from the "
+                            "JPEG header before decoding; larger images are refused with 413")
     session_history: int = Field(SERVER_HISTORY_FRAMES, ge=1, description="frames kept per session")
     max_sessions: int = Field(32, ge=1, description="least recently used sessions beyond this are dropped")
     # client
