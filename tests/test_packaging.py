@@ -52,3 +52,28 @@ def test_run_dir_gets_resolved_config_and_meta(tmp_path):
     # the resolved config loads back to the same values
     again = load_config(str(run / "config.resolved.yaml")).config
     assert again == loaded.config
+
+
+def _requirement(name: str, extra: str | None = None):
+    import tomllib
+    from packaging.requirements import Requirement
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    deps = project["dependencies"] if extra is None else project["optional-dependencies"][extra]
+    (req,) = [Requirement(d) for d in deps if Requirement(d).name == name]
+    return req
+
+
+def test_embreex_pinned_to_the_benchmarked_release_line():
+    """embreex 2.17 measured ~10x slower than 4.4 for the same panorama: only the 4.x line is allowed."""
+    from importlib.metadata import version
+
+    spec = _requirement("embreex").specifier
+    assert not spec.contains("2.17.7") and not spec.contains("3.0") and not spec.contains("5.0")
+    assert spec.contains(version("embreex"), prereleases=True)  # the installed (benchmarked) one fits
+
+
+def test_dev_extra_has_schemathesis_and_habitat_conda_line_lists_upstream_channels():
+    assert _requirement("schemathesis", "dev").specifier.contains("4.32.5")
+    text = (REPO / "README.md").read_text() + (REPO / "pyproject.toml").read_text()
+    assert "-c aihabitat -c conda-forge" not in text and "-c conda-forge -c aihabitat" in text

@@ -65,7 +65,7 @@ def test_missing_habitat_sim_is_a_clear_error(monkeypatch):
 
     with pytest.raises(MissingDependencyError) as ei:
         HabitatSimulator(SimConfig(backend="habitat"))
-    assert "conda install -c aihabitat -c conda-forge habitat-sim headless" in str(ei.value)
+    assert "conda install habitat-sim headless -c conda-forge -c aihabitat" in str(ei.value)
     assert ei.value.exit_code == 2
 
 

@@ -30,7 +30,7 @@ from ..erp import erp_ray_directions, perspective_ray_directions
 RGB_ERP, DEPTH_ERP = "panovln_erp_rgb", "panovln_erp_depth"
 RGB_PIN, DEPTH_PIN = "panovln_pinhole_rgb", "panovln_pinhole_depth"
 ACTION_NAMES = {1: "move_forward", 2: "turn_left", 3: "turn_right"}  # VLN-CE ids -> habitat names
-INSTALL = "conda install -c aihabitat -c conda-forge habitat-sim headless"
+INSTALL = "conda install habitat-sim headless -c conda-forge -c aihabitat"
 
 
 def _spec(hs: Any, cls_name: str, uuid: str, sensor_type: Any, resolution: list[int], height: float,
