@@ -63,6 +63,36 @@ class Episode:
 
 
 # ---------------------------------------------------------------- paths
+MP3D_SOURCE = ("MP3D comes from Matterport (sign the terms of use at niessner.github.io/Matterport to get "
+               "download_mp.py), then 'python download_mp.py --task habitat -o DIR' and unzip mp3d_habitat.zip "
+               "so that mp3d/<scan>/<scan>.glb exist")
+
+
+def check_benchmark_scenes(cfg: Any) -> None:
+    """Before an R2R-CE / RxR-CE run creates anything: the split's episodes and every scene they name exist.
+
+    A :class:`DataError` names the scenes directory, the first missing scene file and how many are
+    missing, where MP3D comes from and where it goes. The synthetic benchmark and build-data
+    datasets carry their own scenes and are not checked here."""
+    bench = cfg.bench
+    if bench.dataset or bench.name not in ("r2r", "rxr"):
+        return
+    if cfg.sim.backend == "habitat" and getattr(cfg.sim, "habitat_scene_dataset_config", None):
+        return  # habitat resolves scene ids through its dataset config
+    from .sim.base import resolve_scene_path
+
+    paths = benchmark_paths(bench, bench.split)  # a missing episode file says where to get it
+    episodes = load_episodes(paths.episodes, gt_path=None)
+    scenes = str(paths.scenes_dir)
+    wanted = sorted({str(ep.scene_id) for ep in episodes[: bench.episodes or None]})
+    missing = [resolve_scene_path(s, scenes) for s in wanted if not os.path.isfile(resolve_scene_path(s, scenes))]
+    if missing:
+        raise DataError(f"{len(missing)} of the {len(wanted)} scenes of {bench.name}/{bench.split} are missing, "
+                        f"e.g. {missing[0]}", where=scenes,
+                        fix=f"{MP3D_SOURCE}; put the scans under {scenes}/mp3d/ (so that {missing[0]} exists) "
+                            "or pass --scenes-dir DIR (bench.scenes_dir) pointing at the directory that holds mp3d/")
+
+
 def gt_path_for(path: str | os.PathLike) -> Path:
     """``val_unseen.json.gz`` -> ``val_unseen_gt.json.gz`` (``.json`` likewise)."""
     p = Path(path)
@@ -106,7 +136,7 @@ def benchmark_paths(bench_cfg: Any, split: str | None = None, *, scenes_dir: str
             eps = data / RXR_DIR / split / f"{split}_guide.json.gz"
             get = ("download RxR-CE (RxR_VLNCE_v0.zip, see github.com/jacobkrantz/VLN-CE, branch 'rxr') "
                    f"and unzip it into {data}/")
-        scenes = Path(scenes_dir) if scenes_dir else data.parent / "scene_datasets"
+        scenes = Path(scenes_dir or getattr(bench_cfg, "scenes_dir", None) or data.parent / "scene_datasets")
         fix = (f"{get}; MP3D scenes go under {scenes}/mp3d/; or use the built-in benchmark: "
                "--bench synthetic (or --set bench.name=synthetic)")
     else:

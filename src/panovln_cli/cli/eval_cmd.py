@@ -98,8 +98,10 @@ def synthetic_build_notice(cfg) -> str:
                    "(default eval.batch = 8; 1 = one at a time); combines with --workers")
 @click.option("--dataset", type=click.Path(file_okay=False), default=None,
               help="a dataset directory from 'panovln build-data' (use with --split train)")
+@click.option("--scenes-dir", type=click.Path(file_okay=False), default=None,
+              help="R2R-CE/RxR-CE scenes: the directory holding mp3d/<scan>/<scan>.glb (default data/scene_datasets)")
 def eval_cmd(config, overrides, out, bench, split, cge, fixed, random_, policy, checkpoint, sim, episodes,
-             workers, batch, dataset) -> None:
+             workers, batch, dataset, scenes_dir) -> None:
     """Run a policy on benchmark episodes and write RUN/episodes.jsonl + summary.json.
 
     Re-running into the same --out resumes (finished episodes are skipped). Under torchrun or
@@ -113,9 +115,14 @@ def eval_cmd(config, overrides, out, bench, split, cge, fixed, random_, policy, 
     extra = flag_overrides(bench, split, cge, fixed, random_, policy, checkpoint, sim, episodes, workers, batch)
     if dataset:
         extra.append(f"bench.dataset={dataset}")
+    if scenes_dir:
+        extra += [f"bench.scenes_dir={scenes_dir}", f"sim.scenes_dir={scenes_dir}"]
     more, notice = default_policy_overrides(config, overrides, extra)
     loaded = load(config if config is not None else DEFAULT_PRESET, overrides, [*more, *extra])
     cfg = loaded.config
+    from ..episodes import check_benchmark_scenes
+
+    check_benchmark_scenes(cfg)  # R2R-CE/RxR-CE scenes exist, before the run directory and the model
     out = out or default_out()
     if notice:
         console.print(f"[yellow]note:[/] {notice}", highlight=False)

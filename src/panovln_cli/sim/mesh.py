@@ -101,7 +101,8 @@ class MeshSimulator:
         else:
             if not os.path.isfile(path):
                 raise DataError(f"scene '{scene_id}' not found", where=path,
-                                fix="check sim.scenes_dir (or --scenes-dir) and the episode's scene_id")
+                                fix="check --scenes-dir (bench.scenes_dir for R2R-CE/RxR-CE, else sim.scenes_dir) "
+                                    "and the episode's scene_id")
             self._cache[key] = _LoadedScene(key, load_scene_mesh(path, up_axis=self.cfg.scene_up_axis),
                                             self.cfg.threads)
             while len(self._cache) > self.cfg.scene_cache:

@@ -22,6 +22,8 @@ class BenchConfig(Section):
     name: Literal["synthetic", "r2r", "rxr"] = "synthetic"
     split: str = "val_unseen"
     data_dir: str = "data/datasets"
+    scenes_dir: str | None = Field(None, description="R2R-CE / RxR-CE scenes (mp3d/<scan>/<scan>.glb below it; "
+                                   "'panovln eval --scenes-dir'); default: scene_datasets/ beside data_dir")
     synthetic_dir: str = "data/synthetic"
     episodes: int | None = Field(None, ge=1, description="evaluate only the first N episodes")
     dataset: str | None = Field(None, description="a VLN-CE dataset directory written by 'panovln build-data' "
