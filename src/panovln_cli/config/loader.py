@@ -139,7 +139,15 @@ def _read_yaml(path: Path) -> dict:
 def load_layers(ref: str | None, _seen: tuple[Path, ...] = ()) -> Layered:
     if ref is None:
         return Layered()
-    path = resolve_preset_path(ref, relative_to=_seen[-1] if _seen else None).resolve()
+    try:
+        path = resolve_preset_path(ref, relative_to=_seen[-1] if _seen else None).resolve()
+    except ConfigError as exc:
+        if not _seen:
+            raise
+        # a parent that does not resolve: the error belongs to the file holding the 'extends:'
+        raise ConfigError(f"'extends: {ref}': {exc.what}", where=str(_seen[-1]),
+                          fix=f"{exc.fix}; or point 'extends:' in {_seen[-1].name} at an existing preset "
+                              "(paths are relative to that file)") from exc
     if path in _seen:
         raise ConfigError("circular 'extends:' chain",
                           where=" -> ".join(str(p) for p in (*_seen, path)))
@@ -196,22 +204,31 @@ def _model_at(loc: tuple) -> type[BaseModel] | None:
     return model
 
 
-def _source_of(dotted: str, origin: dict[str, str]) -> str:
+def _source_of(dotted: str, origin: dict[str, str], chain: list[str] | tuple[str, ...] = ()) -> str:
     parts = dotted.split(".")
     for i in range(len(parts), 0, -1):
         k = ".".join(parts[:i])
         if k in origin:
             return origin[k]
     children = [v for k, v in origin.items() if k.startswith(dotted + ".")]
-    return children[0] if children else "defaults"
+    if not children:
+        return "defaults"
+    # a whole-section error (e.g. a model validator): the last layer that set a key of it wins,
+    # --set over the files, a child file (the one holding 'extends:') over its parent
+    rank = {src: i for i, src in enumerate(chain)}
+    return max(children, key=lambda src: (src.startswith("--set "), rank.get(src, -1)))
 
 
-def format_validation_error(exc: ValidationError, origin: dict[str, str]) -> list[str]:
+def format_validation_error(exc: ValidationError, origin: dict[str, str],
+                            chain: list[str] | tuple[str, ...] = (), sources: list[str] | None = None) -> list[str]:
+    """One line per error with its source; ``sources`` (if given) collects the sources in order."""
     lines = []
     for err in exc.errors():
         loc = tuple(err["loc"])
         dotted = ".".join(str(p) for p in loc)
-        src = _source_of(dotted, origin)
+        src = _source_of(dotted, origin, chain)
+        if sources is not None:
+            sources.append(src)
         msg = err["msg"]
         if err["type"] == "extra_forbidden":
             parent = _model_at(loc[:-1]) if len(loc) > 1 else PanovlnConfig
@@ -237,9 +254,13 @@ def load_config(ref: str | None = None, overrides: list[str] | tuple[str, ...] =
     try:
         cfg = PanovlnConfig.model_validate(layered.data)
     except ValidationError as exc:
-        lines = format_validation_error(exc, layered.origin)
+        sources: list[str] = []
+        lines = format_validation_error(exc, layered.origin, layered.chain, sources)
+        files = list(dict.fromkeys(s for s in sources if not s.startswith("--set ") and s != "defaults"))
+        sets = [s for s in sources if s.startswith("--set ")]
+        where = ", ".join([*files, *(["the command line (" + ", ".join(dict.fromkeys(sets)) + ")"] if sets else [])])
         raise ConfigError(f"{len(lines)} invalid config value(s):\n    " + "\n    ".join(lines),
-                          where=" -> ".join(layered.chain) or "defaults",
+                          where=where or " -> ".join(layered.chain) or "defaults",
                           fix="correct the keys above in the file named, or drop the --set") from None
     return LoadedConfig(cfg, tuple(layered.chain), tuple(overrides))
 
