@@ -6,7 +6,13 @@ Prints episodes/s and steps/s for
   * eager: the ERP rendered after every step (habitat-lab style),
 and the speed-up of ``--workers 2`` over 1 (processes, episodes sharded by scene).
 
+With ``--policy-batch K`` it measures batched evaluation instead (issue 15): episodes/s of the shipped
+tiny policy (``--checkpoint``, default ``checkpoints/tiny-synthetic``) with CGE on the synthetic
+val_unseen split at ``eval.batch`` 1 and K, interleaved ``--repeat`` times in one process, the
+medians and their ratio, and whether the two runs wrote the same actions.
+
     python benchmarks/bench_eval.py [--episodes N] [--height H] [--skip-workers]
+    python benchmarks/bench_eval.py --policy-batch 8 [--episodes 8] [--repeat 2]
 
 The numbers depend on the machine's load; the load average is printed with them.
 """
@@ -38,13 +44,57 @@ def _run(loaded, out: Path):
     return dt, len(recs), steps, renders, res.summary
 
 
+def policy_batch(args) -> int:
+    """episodes/s of the tiny policy at eval.batch 1 vs K (medians over interleaved repeats)."""
+    import statistics
+
+    from panovln_cli.config import load_config
+    from panovln_cli.evaluation.records import read_records
+
+    k = int(args.policy_batch)
+    if k < 1:
+        print("--policy-batch must be >= 1", file=sys.stderr)
+        return 2
+    base = ["policy.name=panovln", f"policy.checkpoint={args.checkpoint}", "cge.strategy=cge", "eval.fsync=false",
+            f"bench.episodes={args.episodes or 8}"]
+    if args.data:
+        base.append(f"bench.synthetic_dir={args.data}")
+    tmp = Path(tempfile.mkdtemp(prefix="bench-eval-batch-"))
+    print(f"cores: {os.cpu_count()}  load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    _run(load_config("base/cpu", base + ["bench.episodes=1", "eval.batch=1"]), tmp / "warm")
+    rates: dict[int, list[float]] = {1: [], k: []}
+    actions: dict[int, dict] = {}
+    for r in range(max(1, args.repeat)):
+        for b in (1, k):
+            out = tmp / f"b{b}-{r}"
+            dt, n, steps, renders, s = _run(load_config("base/cpu", base + [f"eval.batch={b}"]), out)
+            recs = read_records(out)
+            calls = sum(len(x["plans"]) for x in recs.values())
+            actions[b] = {i: x["actions"] for i, x in recs.items()}
+            rates[b].append(n / dt)
+            print(f"batch {b:3d} (repeat {r}): {n} ep, {steps} steps, {calls} calls, {renders} renders in {dt:7.2f} s"
+                  f"  {n / dt:.3f} ep/s  {calls / dt:6.1f} calls/s  SR {s.SR:.1f}", flush=True)
+    m1, mk = statistics.median(rates[1]), statistics.median(rates[k])
+    print(f"median episodes/s: batch 1 {m1:.3f}, batch {k} {mk:.3f}; speed-up {mk / m1:.2f}x")
+    print(f"same actions in every episode: {actions[1] == actions[k]}")
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}  (shared machine: noisy timings)")
+    shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episodes", type=int, default=None, help="first N val_unseen episodes (default: all)")
     ap.add_argument("--height", type=int, default=240, help="ERP height rendered (width 2x)")
     ap.add_argument("--data", default=None, help="synthetic benchmark folder (default: bench.synthetic_dir)")
     ap.add_argument("--skip-workers", action="store_true")
+    ap.add_argument("--policy-batch", type=int, default=None, metavar="K",
+                    help="compare eval.batch 1 and K with the tiny PanoVLN checkpoint instead")
+    ap.add_argument("--checkpoint", default="checkpoints/tiny-synthetic")
+    ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions (--policy-batch)")
     args = ap.parse_args(argv)
+    if args.policy_batch is not None:
+        return policy_batch(args)
 
     from panovln_cli.config import load_config
     from panovln_cli.evaluation.reference import OraclePolicy

@@ -13,6 +13,15 @@ vision tower at the paper's sizes.
     python benchmarks/bench_policy.py [--preset base/cpu] [--steps 240] [--stride 6] [--json OUT]
 
 Target (issue 5): >= 3x fewer vision FLOPs per call with the cache.
+
+``--overhead`` (issue 15) instead measures one call end to end against its bare arithmetic, in the same
+run and on the same inputs: each call of the schedule is replayed as just the model — the vision
+tower on the images the call encoded, the prefill forward and the H − 1 cached decoding forwards of
+the chosen words (ready tensors, no input preparation, no scoring) — and the medians of call
+latency, bare time and their ratio are printed (target: call ≤ 3× bare), also per episode for a
+batched call of ``--batch`` episodes.
+
+    python benchmarks/bench_policy.py --overhead [--checkpoint checkpoints/tiny-synthetic] [--batch 8]
 """
 
 from __future__ import annotations
@@ -86,13 +95,129 @@ def run_episode(policy, frames, steps, instruction, meter) -> list[dict]:
     return out
 
 
+class CallRecorder:
+    """Keeps what each policy call fed the model (images encoded, prefills, decoded actions)."""
+
+    def __init__(self, policy):
+        from panovln_cli.policy import decoding
+
+        self.policy, self.images, self.prefills, self.results = policy, [], [], []
+        self._enc, self._dec, self._mod = policy.network.encode_each, decoding.greedy_decode_batch, decoding
+
+        def enc(images):
+            self.images.append(list(images))
+            return self._enc(images)
+
+        def dec(model, prefills, vocab, horizon, pad_token_id=0):
+            res = self._dec(model, prefills, vocab, horizon, pad_token_id)
+            self.prefills.append(list(prefills))
+            self.results.append(res)
+            return res
+
+        policy.network.encode_each = enc
+        decoding.greedy_decode_batch = dec
+
+    def take(self):
+        out = (self.images, self.prefills, self.results)
+        self.images, self.prefills, self.results = [], [], []
+        return out
+
+    def close(self):
+        self.policy.network.encode_each = self._enc
+        self._mod.greedy_decode_batch = self._dec
+
+
+def bare_seconds(policy, encode, images, prefill, actions) -> float:
+    """The model's own work of one call: vision tower, prefill, H − 1 cached single-word forwards."""
+    import torch
+
+    from panovln_cli.policy.decoding import cache_kwarg, output_cache
+
+    vlm, vocab = policy.network.vlm, policy.vocab
+    kw = cache_kwarg(vlm)
+    steps = [torch.tensor([vocab.word_ids(a, i)], dtype=torch.long) for i, a in enumerate(actions[:-1])]
+    with torch.inference_mode():
+        t0 = time.perf_counter()
+        for imgs in images:
+            encode(imgs)
+        out = vlm(**prefill, use_cache=True, logits_to_keep=1)
+        cache = output_cache(out)
+        pos = prefill["input_ids"].shape[1] + vlm.model.rope_deltas.view(1, 1, 1)
+        for i, ids in enumerate(steps):
+            out = vlm(input_ids=ids, use_cache=True, logits_to_keep=1, position_ids=(pos + i).expand(3, 1, 1),
+                      **{kw: cache})
+            cache = output_cache(out)
+        return time.perf_counter() - t0
+
+
+def overhead(args) -> None:
+    """Call latency vs bare forward + decode arithmetic (medians), single calls and batched calls."""
+    from panovln_cli.config import load_config
+    from panovln_cli.policy.base import ListHistory, PolicyInput
+    from panovln_cli.policy.model import PanoVLNPolicy, torch_threads
+
+    cfg = load_config(args.preset).config
+    policy = PanoVLNPolicy.from_pretrained(args.checkpoint) if args.checkpoint else \
+        PanoVLNPolicy.from_config(cfg)
+    h = cfg.sim.erp_height
+    rng = np.random.default_rng(0)
+    frames = [rng.integers(0, 255, (h, 2 * h, 3), dtype=np.uint8) for _ in range(args.steps)]
+    steps = list(range(0, args.steps, args.stride))
+    instr = "Walk past the sofa, go through the door on the left and stop at the kitchen counter."
+    rec = CallRecorder(policy)
+    calls, bares, ratios = [], [], []
+    try:
+        policy.reset("bench")
+        for n, s in enumerate(steps):
+            inp = PolicyInput(instr, s, frames[s], ListHistory(frames[: s + 1]), episode_id="bench")
+            t0 = time.perf_counter()
+            plan = policy.plan(inp)
+            call = time.perf_counter() - t0
+            images, prefills, _ = rec.take()
+            with torch_threads(policy.cpu_threads):
+                bare = min(bare_seconds(policy, rec._enc, images, prefills[0][0], plan.actions) for _ in range(2))
+            if n >= 3:  # warm-up calls left out
+                calls.append(call)
+                bares.append(bare)
+                ratios.append(call / bare)
+        k = max(1, int(args.batch))
+        per_ep = []
+        for e in range(k):
+            policy.reset(f"b{e}")
+        for s in steps[3:]:
+            inps = [PolicyInput(instr + " " * e, s, frames[(s + 7 * e) % len(frames)],
+                                ListHistory(frames[: s + 1]), episode_id=f"b{e}") for e in range(k)]
+            t0 = time.perf_counter()
+            policy.plan_batch(inps)
+            per_ep.append((time.perf_counter() - t0) / k)
+            rec.take()
+    finally:
+        rec.close()
+    med = statistics.median
+    print(f"tiny policy call vs its bare arithmetic ({args.checkpoint or args.preset}), {len(calls)} calls, "
+          f"torch threads {policy.cpu_threads}")
+    print(f"  call latency   median {med(calls) * 1e3:7.1f} ms")
+    print(f"  bare (vision + prefill + {policy.horizon - 1} decode forwards) median {med(bares) * 1e3:7.1f} ms")
+    print(f"  ratio call / bare  median {med(ratios):.2f}x  (target <= 3x)")
+    print(f"  batched call of {k} episodes: median {med(per_ep) * 1e3:7.1f} ms per episode "
+          f"({med(calls) / med(per_ep):.2f}x fewer ms per episode than single calls; "
+          f"{med(per_ep) / med(bares):.2f}x the single call's bare time)")
+    print(f"  load average {os.getloadavg()[0]:.1f} (shared CPU: timings are noisy; medians)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="base/cpu")
     ap.add_argument("--steps", type=int, default=240, help="episode length (frames)")
     ap.add_argument("--stride", type=int, default=6, help="actions executed per call")
     ap.add_argument("--json", default=None, help="write the figures to this JSON file")
+    ap.add_argument("--overhead", action="store_true", help="call latency vs bare arithmetic (issue 15)")
+    ap.add_argument("--checkpoint", default=None, help="--overhead: a checkpoint (default: the preset's tiny model)")
+    ap.add_argument("--batch", type=int, default=8, help="--overhead: episodes per batched call")
     args = ap.parse_args()
+    if args.overhead:
+        overhead(args)
+        return
 
     from memory_estimate import QWEN3_5_4B_VISION
 

@@ -107,3 +107,16 @@ def test_rebuilding_another_configs_synthetic_benchmark_is_announced(tmp_path):
     (tmp_path / "manifest.json").write_text(json.dumps({"config_hash": "0123456789abcdef"}))
     note = synthetic_build_notice(cfg)
     assert "other bench settings" in note and "rebuilding" in note and str(tmp_path) in note
+
+
+def test_batch_flag_sets_eval_batch_and_bad_values_exit_2(fake, tmp_path, capsys):
+    assert flag_overrides(None, None, False, None, False, None, None, None, None, None, 4) == ["eval.batch=4"]
+    out = tmp_path / "b"
+    assert main(["eval", "--policy", "random", "--batch", "3", "--workers", "1", "--out", str(out)]) == 0
+    cfg = (out / "config.resolved.yaml").read_text()
+    assert "batch: 3" in cfg
+    capsys.readouterr()
+    assert main(["eval", "--policy", "random", "--batch", "0", "--out", str(tmp_path / "z")]) == 2
+    assert "--batch" in capsys.readouterr().err
+    assert main(["eval", "--policy", "random", "--set", "eval.batch=0", "--out", str(tmp_path / "z2")]) == 2
+    assert "eval.batch" in capsys.readouterr().err
