@@ -80,3 +80,14 @@ def test_conversion_to_safetensors_feeds_the_panovggt_loader(tmp_path):
     assert path.endswith("model.safetensors")
     got = read_checkpoint(path)  # allow_pickle stays False
     assert all(torch.equal(got[k], want[k]) for k in want)
+
+
+def test_the_panovggt_loader_reads_the_official_model_pt_without_allow_pickle(tmp_path, monkeypatch):
+    from panovln_cli.policy.panovggt_loader import read_checkpoint
+
+    monkeypatch.chdir(tmp_path)
+    p = tmp_path / "model.pt"
+    want = _official_like(p, hostile=True)
+    got = read_checkpoint(str(p))  # allow_pickle stays False; nothing in the file runs
+    assert not (tmp_path / MARK).exists()
+    assert set(got) == set(want) and all(torch.equal(got[k], want[k]) for k in want)

@@ -155,12 +155,12 @@ def test_missing_keys_and_wrong_size_are_data_errors(tiny, tmp_path):
         load_panovggt(str(tmp_path / "junk.pt"), PanoVGGTConfig.tiny())
 
 
-def test_pickled_objects_need_opt_in(tiny, tmp_path):
+def test_pickled_objects_are_read_inertly_without_opt_in(tiny, tmp_path):
     ck = official_layout(tiny)
     ck["extra"] = Opaque(3)
     torch.save(ck, tmp_path / "pickled.pt")
-    with pytest.raises(DataError, match="allow_pickle"):
-        load_panovggt(str(tmp_path / "pickled.pt"), PanoVGGTConfig.tiny())
+    loaded, _ = load_panovggt(str(tmp_path / "pickled.pt"), PanoVGGTConfig.tiny())  # issue 16 item 11
+    assert torch.equal(loaded.alpha_pos, tiny.alpha_pos)
     loaded, _ = load_panovggt(str(tmp_path / "pickled.pt"), PanoVGGTConfig.tiny(), allow_pickle=True)
     assert torch.equal(loaded.alpha_pos, tiny.alpha_pos)
 

@@ -99,9 +99,14 @@ def read_checkpoint(path: str, allow_pickle: bool = False) -> dict[str, torch.Te
                     raise
                 obj = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as e:
-            if not allow_pickle or not isinstance(e, __import__("pickle").UnpicklingError):
+            if not isinstance(e, __import__("pickle").UnpicklingError):
                 raise
-            obj = torch.load(path, map_location="cpu", weights_only=False)  # user opted in: trusted file
+            if allow_pickle:  # user opted in: trusted file
+                obj = torch.load(path, map_location="cpu", weights_only=False)
+            else:  # the official training checkpoint (optimizer, scaler, args): read without running anything
+                from ..torch_checkpoint import load_training_checkpoint
+
+                obj = load_training_checkpoint(path)
     except DataError:
         raise
     except Exception as e:

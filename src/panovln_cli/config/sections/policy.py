@@ -39,8 +39,8 @@ class GeometryConfig(Section):
     group: int = Field(2, ge=1)
     pretrained: bool = Field(True, description="load weights: `checkpoint`, else the encoder's official hub "
                                                "weights; false = random init (benchmarks); tiny models are random")
-    allow_pickle: bool = Field(False, description="let torch.load unpickle a trusted checkpoint that holds "
-                                                  "non-tensor objects")
+    allow_pickle: bool = Field(False, description="let torch.load fully unpickle a trusted checkpoint; without it, "
+                                                  "non-tensor objects (optimizer state, args) are read inertly")
     code_dir: str | None = Field(None, description="source checkout of an encoder without a package (DAP)")
     zero_init: bool = Field(False, description="zero the fusion MLP's last layer, so untrained fusion is the identity")
 
