@@ -1,13 +1,24 @@
-"""The framework-free core of the policy server: sessions, history, serialised model calls and
-the execution strategy. ``server.py`` puts HTTP around it; tests drive it directly too."""
+"""The framework-free core of the policy server: sessions, history, batched model calls and the
+execution strategy. ``server.py`` puts HTTP around it; tests drive it directly too.
+
+Batching (``robot.max_batch``, ``robot.batch_wait_ms``): requests of concurrent sessions are queued;
+the thread of one waiting request (the leader) forms a batch of at most ``max_batch`` of them, one
+per session, in arrival order, once the batch is full or ``batch_wait_ms`` after its first request
+arrived, and runs it as one ``policy.plan_batch`` call (a loop of ``plan`` for policies without
+it); requests that arrive while a call runs join the next batch. Each request keeps its own
+session, history and episode id, and its answer is the one it gets alone. A request whose inputs
+are bad (unknown session, step backwards) is answered alone and the rest run; when a batched call
+raises, each sample is retried alone, so only the samples that fail by themselves fail.
+"""
 
 from __future__ import annotations
 
 import itertools
+import logging
 import math
 import threading
 import time
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,6 +32,7 @@ from .protocol import PlanRequest, PlanResponse, ProtocolError, exact_erp
 # u_i = -log q_i(a) is +inf when q_i(a) = 0; strict JSON has no infinity, so it travels capped
 # (any cap far above the CGE budget gives the same E).
 MAX_WIRE_UNCERTAINTY = 1e6
+log = logging.getLogger(__name__)
 
 
 def default_model_id(policy: Any) -> str:
@@ -46,6 +58,33 @@ class SessionEpisode:
     instruction_text: str
 
 
+@dataclass(frozen=True)
+class BatchRecord:
+    """One policy call of the server as the batcher formed it (``PlanService.batch_log()``)."""
+
+    sessions: tuple[str, ...]  # the sessions planned in this call, in arrival order
+    closed: str  # "full" (max_batch requests were waiting) | "wait" (batch_wait_ms after the first arrival)
+    waited_s: float  # first request's arrival -> the batch was formed (includes any running call before it)
+    left_waiting: int  # requests still queued when the call started (later arrivals, same-session repeats)
+
+    @property
+    def size(self) -> int:
+        return len(self.sessions)
+
+
+@dataclass
+class _Pending:
+    """A request in the batcher's queue; ``done`` once ``response`` or ``error`` is set."""
+
+    req: PlanRequest
+    image: np.ndarray
+    stored: np.ndarray
+    arrived: float
+    done: bool = False
+    response: PlanResponse | None = None
+    error: BaseException | None = None
+
+
 @dataclass
 class Session:
     instruction: str
@@ -57,7 +96,7 @@ class Session:
 
 
 class PlanService:
-    """Holds one loaded policy and the per-session frame histories; one model call at a time."""
+    """Holds one loaded policy and the per-session frame histories; one (batched) model call at a time."""
 
     def __init__(self, policy: Any, cfg: Any, *, model_id: str | None = None,
                  strategy: ExecutionStrategy | None = None):
@@ -76,6 +115,12 @@ class PlanService:
         self._trials = itertools.count(1)
         self._model_lock = threading.Lock()  # serialises policy calls (one GPU, one model)
         self._sessions_lock = threading.Lock()
+        self.max_batch = int(getattr(cfg.robot, "max_batch", 1))
+        self.batch_wait_s = float(getattr(cfg.robot, "batch_wait_ms", 0.0)) / 1000.0
+        self._cond = threading.Condition()  # guards the queue and the leader flag
+        self._queue: list[_Pending] = []
+        self._leading = False
+        self._batches: deque[BatchRecord] = deque(maxlen=1024)
 
     # ------------------------------------------------------------------ sessions
     def sessions(self) -> list[str]:
@@ -121,29 +166,164 @@ class PlanService:
             self._sessions.move_to_end(req.session)
             return sess
 
-    # ------------------------------------------------------------------ planning
+    # ------------------------------------------------------------------ batching
+    def pending(self) -> int:
+        """Requests queued for a policy call (not the ones of the call now running)."""
+        with self._cond:
+            return len(self._queue)
+
+    def batch_log(self) -> list[BatchRecord]:
+        """The latest policy calls (up to 1024) as the batcher formed them, oldest first."""
+        with self._cond:
+            return list(self._batches)
+
     def plan(self, req: PlanRequest, image: np.ndarray) -> PlanResponse:
-        """One policy call. A call that fails (the policy raises) leaves the session as it was."""
+        """Plan one request; it runs in the next batched policy call. A call that fails (the policy
+        raises) leaves the session as it was."""
         image = exact_erp(image)  # W = 2H +- 1 is accepted and resized to exactly 2:1
-        sess = self._session_for(req)
-        stored = resize(image, *self.history_size)
-        with self._model_lock:
-            if req.reset:  # this session's new trial only: other sessions keep their state
-                self.policy.reset(episode=sess.episode, sim=None)
+        item = _Pending(req, image, resize(image, *self.history_size), time.monotonic())
+        with self._cond:
+            self._queue.append(item)
+            self._cond.notify_all()  # a leader waiting for its batch to fill sees this one
+            while not item.done and self._leading:
+                self._cond.wait()
+            lead = not item.done
+            if lead:
+                self._leading = True
+        if lead:
+            self._lead(item)
+        if item.error is not None:
+            raise item.error
+        assert item.response is not None
+        return item.response
+
+    def _lead(self, own: _Pending) -> None:
+        """Form and run batches until ``own`` is answered, then hand the lead to a waiting request."""
+        try:
+            while True:
+                with self._cond:
+                    if own.done:
+                        return
+                    batch, closed, waited = self._form_batch()
+                    self._queue = [p for p in self._queue if all(p is not b for b in batch)]
+                    left = len(self._queue)
+                try:
+                    self._run_batch(batch, closed, waited, left)
+                except Exception as exc:  # a server bug: these requests answer 500, the rest go on
+                    log.exception("batched plan failed")
+                    for p in batch:
+                        if p.response is None and p.error is None:
+                            p.error = exc
+                finally:  # never leave a request waiting forever (even on KeyboardInterrupt)
+                    with self._cond:
+                        for p in batch:
+                            if p.response is None and p.error is None:
+                                p.error = RuntimeError("the policy call was interrupted")
+                            p.done = True
+                        self._cond.notify_all()
+        finally:
+            with self._cond:
+                self._leading = False
+                self._cond.notify_all()
+
+    def _eligible(self) -> list[_Pending]:
+        """The next batch from the queue: arrival order, one request per session, at most max_batch."""
+        seen: set[str] = set()
+        out: list[_Pending] = []
+        for p in self._queue:
+            if p.req.session in seen:
+                continue  # a session's next request plans on the state its previous one leaves
+            seen.add(p.req.session)
+            out.append(p)
+            if len(out) >= self.max_batch:
+                break
+        return out
+
+    def _form_batch(self) -> tuple[list[_Pending], str, float]:
+        """Under ``_cond``: wait until max_batch requests are eligible or batch_wait_ms has passed since
+        the first queued request arrived (requests queued behind a running call start at once)."""
+        deadline = self._queue[0].arrived + self.batch_wait_s
+        while True:
+            batch = self._eligible()
+            if len(batch) >= self.max_batch:
+                closed = "full"
+                break
+            left = deadline - time.monotonic()
+            if left <= 0:
+                closed = "wait"
+                break
+            self._cond.wait(left)
+        return batch, closed, time.monotonic() - self._queue[0].arrived
+
+    # ------------------------------------------------------------------ planning
+    def _run_batch(self, batch: list[_Pending], closed: str, waited: float, left: int) -> None:
+        ready: list[tuple[_Pending, Session, PolicyInput]] = []
+        for p in batch:
+            try:
+                sess = self._session_for(p.req)  # against the state the previous batch committed
+            except ProtocolError as exc:  # this request's inputs are bad: it alone is refused
+                p.error = exc
+                continue
             # the call works on a copy of the history (frame references, no pixel copies)
             history = ListHistory(list(sess.history.frames), sess.history.offset)
-            history.append(stored, keep=self.keep)
-            inp = PolicyInput(instruction=sess.instruction, step=req.step, observation=image,
+            history.append(p.stored, keep=self.keep)
+            inp = PolicyInput(instruction=sess.instruction, step=p.req.step, observation=p.image,
                               history=history, episode_id=sess.episode.episode_id, state=None)
-            t0 = time.perf_counter()
-            plan = self.policy.plan(inp)
-            latency = time.perf_counter() - t0
-            call = sess.calls
-            sess.history, sess.step = history, req.step  # commit only after the policy answered
-            sess.calls += 1
-            sess.last_used = time.monotonic()
-            if req.reset:
-                self._install(req.session, sess)
+            ready.append((p, sess, inp))
+        if not ready:
+            return
+        with self._cond:
+            self._batches.append(BatchRecord(tuple(p.req.session for p, _, _ in ready), closed, waited, left))
+        done: list[tuple[_Pending, Any, float, int]] = []
+        with self._model_lock:
+            for (p, sess, inp), (plan, latency) in zip(ready, self._call_policy(ready)):
+                if isinstance(plan, BaseException):
+                    p.error = plan  # this session stays as it was
+                    continue
+                call = sess.calls
+                sess.history, sess.step = inp.history, p.req.step  # commit only after the policy answered
+                sess.calls += 1
+                sess.last_used = time.monotonic()
+                if p.req.reset:
+                    self._install(p.req.session, sess)
+                done.append((p, plan, latency, call))
+        for p, plan, latency, call in done:
+            try:
+                p.response = self._response(p.req, plan, latency, call)
+            except Exception as exc:  # noqa: BLE001 - e.g. a plan that breaks the wire format: this request only
+                p.error = exc
+
+    def _reset_for(self, p: _Pending, sess: Session) -> None:
+        if p.req.reset:  # this session's new trial only: other sessions keep their state
+            self.policy.reset(episode=sess.episode, sim=None)
+
+    def _call_policy(self, ready: list[tuple[_Pending, Session, PolicyInput]]) -> list[tuple[Any, float]]:
+        """(plan or the exception it raised, seconds from the call's start) per sample, in order."""
+        t0 = time.perf_counter()
+        batched = getattr(self.policy, "plan_batch", None)
+        if batched is not None and len(ready) > 1:
+            for p, sess, _ in ready:
+                self._reset_for(p, sess)
+            try:
+                plans = list(batched([inp for _, _, inp in ready]))
+                if len(plans) != len(ready):
+                    raise RuntimeError(f"plan_batch returned {len(plans)} plans for {len(ready)} inputs")
+            except Exception as exc:  # noqa: BLE001 - retried one sample at a time below
+                log.warning("batched policy call of %d sessions failed (%s: %s); retrying each alone",
+                            len(ready), type(exc).__name__, exc)
+            else:
+                latency = time.perf_counter() - t0
+                return [(plan, latency) for plan in plans]
+        out: list[tuple[Any, float]] = []
+        for p, sess, inp in ready:  # one call per sample (policies without plan_batch, a lone request)
+            try:
+                self._reset_for(p, sess)
+                out.append((self.policy.plan(inp), time.perf_counter() - t0))
+            except Exception as exc:  # noqa: BLE001 - this sample answers 500, the others go on
+                out.append((exc, time.perf_counter() - t0))
+        return out
+
+    def _response(self, req: PlanRequest, plan: Any, latency: float, call: int) -> PlanResponse:
         u = [float(x) for x in np.asarray(plan.uncertainty, dtype=np.float64)]
         e = truncate_at_stop(plan.actions, self.strategy.select(u, key=(req.session, call)))
         wire_u = [min(x, MAX_WIRE_UNCERTAINTY) if not math.isnan(x) else MAX_WIRE_UNCERTAINTY for x in u]

@@ -38,6 +38,10 @@ class RobotConfig(Section):
                             "JPEG header before decoding; larger images are refused with 413")
     session_history: int = Field(SERVER_HISTORY_FRAMES, ge=1, description="frames kept per session")
     max_sessions: int = Field(32, ge=1, description="least recently used sessions beyond this are dropped")
+    max_batch: int = Field(8, ge=1, le=256, description="most concurrent sessions' requests run as one batched "
+                           "policy call (1: one call per request, no batching)")
+    batch_wait_ms: float = Field(5.0, ge=0, le=1000, description="how long a batch waits, from its first "
+                                 "request's arrival, for more requests before its call starts")
     # client
     server_url: str = "http://127.0.0.1:8765"
     request_timeout_s: float = Field(10.0, gt=0, description="a slower response aborts the trial")
