@@ -1,8 +1,9 @@
 """The policy server (FastAPI + uvicorn): ``create_app(policy, cfg)`` and ``serve(...)``.
 
-It loads the policy once, keeps a per-session history of the latest frames, serialises model
-calls, applies the execution strategy (CGE by default) and answers malformed input with a 4xx
-JSON ``{"error", "detail"}`` while it keeps serving. Binds 127.0.0.1 unless told otherwise;
+It loads the policy once, keeps a per-session history of the latest frames, runs one model call
+at a time and batches the requests of concurrent sessions into it (``robot.max_batch``,
+``robot.batch_wait_ms``; see ``service.py``), applies the execution strategy (CGE by default) and
+answers malformed input with a 4xx JSON ``{"error", "detail"}`` while it keeps serving. Binds 127.0.0.1 unless told otherwise;
 an optional bearer token (``robot.token_env``) guards ``/v1/plan`` and ``/v1/reset``.
 """
 
@@ -214,7 +215,7 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
                 body = await request.json()
             except ProtocolError:
                 raise
-            except Exception:
+            except Exception:  # noqa: BLE001 - any decode failure is the client's 400
                 raise ProtocolError("invalid request", "the body is not valid JSON", 400) from None
             session = body.get("session") if isinstance(body, dict) else None
         else:
