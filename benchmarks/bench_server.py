@@ -10,10 +10,11 @@ robot's Wi-Fi.
 concurrent: the shipped tiny PanoVLN policy (checkpoints/tiny-synthetic) served twice in the same
 run, with batching (robot.max_batch, default 8) and without (max_batch = 1); ``--clients`` robots
 (default 16), each its own session with a growing history, send their calls back to back. Reported
-per setting: p50/p95 round-trip latency, requests/s, and the server's mean batch size.
+per run: p50/p95 round-trip latency, requests/s and the server's mean batch size; the settings
+alternate ``--repeats`` times (the medians are printed last), since the CPU may be shared.
 
     python benchmarks/bench_server.py [--mode both|overhead|concurrent] [--calls 300] [--width 960]
-                                      [--clients 16] [--client-calls 12] [--max-batch 8]
+                                      [--clients 16] [--client-calls 12] [--max-batch 8] [--repeats 2]
 """
 
 from __future__ import annotations
@@ -213,7 +214,7 @@ def concurrent(a: argparse.Namespace) -> None:
     base = _panorama(a.width)
     jpegs = [encode_jpeg(np.roll(base, 37 * k, axis=1), 90) for k in range(8)]  # the robots turn
     rows = []
-    for max_batch in (a.max_batch, 1):
+    for max_batch in [a.max_batch, 1] * a.repeats:  # alternated: both settings see the same load drift
         port = _free_port()
         proc = _start(port, "--policy", "tiny", "--max-batch", str(max_batch))
         try:
@@ -235,8 +236,13 @@ def concurrent(a: argparse.Namespace) -> None:
         label = f"batched (max_batch={mb})" if mb > 1 else "unbatched (max_batch=1)"
         print(f"  {label:<26} p50 {1e3 * p50:7.1f} ms  p95 {1e3 * p95:7.1f} ms  {rps:6.2f} req/s  "
               f"mean batch {mbs:4.2f}  load avg {load:.1f}")
-    if len(rows) == 2:
-        print(f"  batched / unbatched requests/s: {rows[0][3] / rows[1][3]:.2f}x")
+    on = [r for r in rows if r[0] > 1]
+    off = [r for r in rows if r[0] == 1]
+    if on and off:
+        med = [statistics.median(r[k] for r in rows_) for rows_ in (on, off) for k in (1, 2, 3)]
+        print(f"  medians of {a.repeats}: batched p50 {1e3 * med[0]:.1f} ms p95 {1e3 * med[1]:.1f} ms {med[2]:.2f} req/s; "
+              f"unbatched p50 {1e3 * med[3]:.1f} ms p95 {1e3 * med[4]:.1f} ms {med[5]:.2f} req/s; "
+              f"batched / unbatched requests/s {med[2] / med[5]:.2f}x")
 
 
 def main() -> None:
@@ -247,6 +253,7 @@ def main() -> None:
     ap.add_argument("--clients", type=int, default=16, help="concurrent: robots (sessions)")
     ap.add_argument("--client-calls", type=int, default=12, help="concurrent: timed calls per robot")
     ap.add_argument("--max-batch", type=int, default=8, help="concurrent: robot.max_batch of the batched setting")
+    ap.add_argument("--repeats", type=int, default=2, help="concurrent: runs of each setting, alternated")
     ap.add_argument("--serve", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--policy", default="zero-cost", help=argparse.SUPPRESS)
     a = ap.parse_args()
