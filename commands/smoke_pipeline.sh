@@ -33,7 +33,7 @@ panovln build-data --mode routes -c base/cpu --scenes "${SCENES:-2}" --workers 1
 if [[ ! -d "$OUT/train/final" ]]; then
   # smoke/train-tiny trains on a 30-house benchmark; these keys keep the default benchmark's settings
   panovln train -c smoke/train-tiny "${bench[@]}" --set bench.houses_train=6 --set bench.episodes_per_house=20 \
-    --set bench.val_seen_per_house=4 --set bench.val_unseen_per_house=null \
+    --set bench.val_seen_per_house=4 --set bench.val_unseen_per_house=null --set bench.houses_val_dev=3 \
     --out "$OUT/train" --resume --max-steps "${STEPS:-20}" \
     --set "train.data=[synthetic:train@${TRAIN_EPISODES:-8}, $OUT/data/episodes/train]" \
     --set "sim.scenes_dir=$OUT/data/scenes" --set train.save_every=10

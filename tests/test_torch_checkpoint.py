@@ -46,8 +46,13 @@ def _official_like(path, hostile: bool = False):
 def test_plain_weights_only_refuses_the_training_checkpoint(tmp_path):
     p = tmp_path / "model.pt"
     _official_like(p)
-    with pytest.raises(pickle.UnpicklingError):
-        torch.load(p, weights_only=True)  # what our loader did: the official file is refused
+    registered = torch.serialization.get_safe_globals()  # other libraries (transformers) may have added some
+    torch.serialization.clear_safe_globals()
+    try:
+        with pytest.raises(pickle.UnpicklingError):
+            torch.load(p, weights_only=True)  # what our loader did: the official file is refused
+    finally:
+        torch.serialization.add_safe_globals(registered)
 
 
 def test_training_checkpoint_loads_safely_and_yields_the_model_state(tmp_path):

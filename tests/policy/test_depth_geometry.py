@@ -89,3 +89,29 @@ def test_checkpoint_round_trip_keeps_the_fusion_and_the_answers(tmp_path):
         b = back.plan(PolicyInput("go", 1, frames[-1], ListHistory(frames), episode_id="e", depth=depth))
     assert back.cfg.geometry.encoder == "depth" and back.needs_depth
     assert a.actions == b.actions and np.allclose(a.q, b.q, atol=1e-6)
+
+
+def test_positional_depth_features_carry_each_patch_centre_and_reach_the_fusion(tmp_path):
+    from panovln_cli.policy.geometry import DEPTH_POSITION_CHANNELS, patch_positions
+
+    enc = DepthPatchEncoder((256, 128), positional=True)
+    plain = DepthPatchEncoder((256, 128))
+    assert enc.feature_dim == plain.feature_dim + DEPTH_POSITION_CHANNELS
+    d = np.random.default_rng(0).uniform(0.5, 6.0, (128, 256)).astype(np.float32)
+    g, p = enc.encode(d), plain.encode(d)
+    assert torch.equal(g[:, : plain.feature_dim], p)  # the depth channels are unchanged
+    pos = g[0, plain.feature_dim:]
+    h, w = pos.shape[1:]
+    lon0 = (0.5 / w - 0.5) * 2 * np.pi  # first column's centre: just right of -180°
+    assert pos[0, 0, 0].item() == pytest.approx(np.sin(lon0), abs=1e-6)
+    assert pos[1, 0, 0].item() == pytest.approx(np.cos(lon0), abs=1e-6)
+    assert pos[2, 0, 0].item() == pytest.approx(np.sin((0.5 - 0.5 / h) * np.pi), abs=1e-6)  # top row: north
+    assert torch.allclose(pos[:, 3, 5], pos[:, 3, 5] * 0 + patch_positions(h, w)[:, 3, 5])
+    assert not torch.allclose(pos[:, :, 0], pos[:, :, w // 2])  # behind and ahead differ
+    cfg = _cfg("policy.geometry.positional=true")
+    with torch_threads(1):
+        pol = make_policy("panovln", cfg)
+        assert pol.network.fusion.in_dim == 4 * enc.feature_dim
+        pol.save_pretrained(str(tmp_path / "ck"))
+        back = PanoVLNPolicy.from_pretrained(str(tmp_path / "ck"))
+    assert back.cfg.geometry.positional and back.network.geometry.feature_dim == enc.feature_dim

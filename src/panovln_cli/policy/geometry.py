@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import os
 import sys
 
@@ -241,6 +242,7 @@ class DAPEncoder(GeometryEncoder):
 
 DEPTH_PATCH = 16  # pixels per depth patch (the tiny VLM's vision patch size)
 DEPTH_SUBCELLS = 4  # each patch is summarised by 4x4 mean log-ranges
+DEPTH_POSITION_CHANNELS = 4  # sin/cos of longitude and latitude (geometry.positional)
 DEPTH_MAX_M = 20.0  # ranges beyond (and rays that hit nothing) are clamped here
 
 
@@ -248,14 +250,24 @@ class DepthPatchEncoder(GeometryEncoder):
     """Simulator range → per-patch features: the ``DEPTH_SUBCELLS²`` mean ``log1p(range)`` values of
     each ``DEPTH_PATCH²`` patch plus a constant channel (so the fusion's RMSNorm keeps the absolute
     range, not only the pattern). Parameter-free and frozen like the paper's encoders; the fusion
-    MLP after the 2×2 grouping is the trainable patch embedding."""
+    MLP after the 2×2 grouping is the trainable patch embedding.
+
+    ``positional=True`` appends ``DEPTH_POSITION_CHANNELS`` channels — sin/cos of each patch centre's
+    longitude and latitude (``panovln_cli.erp`` conventions) — as the patch features of a learned
+    geometry encoder carry where they are (PanoVGGT's tokens have positional embeddings). Without
+    them the fusion MLP sees the same input for a wall ahead and a wall behind, and a language model
+    that averages the current tokens can no longer tell where the free space is
+    (``training/probe.py: depth_readout``).
+    """
 
     name = "depth"
     patch_size = DEPTH_PATCH
     needs_depth = True
 
-    def __init__(self, input_size):
-        super().__init__(input_size, DEPTH_SUBCELLS * DEPTH_SUBCELLS + 1, DEPTH_PATCH)
+    def __init__(self, input_size, positional: bool = False):
+        self.positional = bool(positional)
+        extra = DEPTH_POSITION_CHANNELS if self.positional else 0
+        super().__init__(input_size, DEPTH_SUBCELLS * DEPTH_SUBCELLS + 1 + extra, DEPTH_PATCH)
 
     def preprocess(self, depth) -> torch.Tensor:
         """float range ``(B, H, W)`` / ``(H, W)`` in metres → ``(B, 1, h, w)`` at ``input_size``."""
@@ -275,7 +287,20 @@ class DepthPatchEncoder(GeometryEncoder):
         b, _, hs, ws = x.shape
         s = DEPTH_SUBCELLS
         x = x.view(b, hs // s, s, ws // s, s).permute(0, 2, 4, 1, 3).reshape(b, s * s, hs // s, ws // s)
-        return torch.cat([x, torch.ones_like(x[:, :1])], dim=1)
+        feats = [x, torch.ones_like(x[:, :1])]
+        if self.positional:
+            feats.append(patch_positions(hs // s, ws // s, x.dtype, x.device)[None].expand(b, -1, -1, -1))
+        return torch.cat(feats, dim=1)
+
+
+def patch_positions(h: int, w: int, dtype=torch.float32, device=None) -> torch.Tensor:
+    """``(4, h, w)``: sin/cos of the longitude and latitude of the centres of an ``h × w`` full-sphere grid
+    (lon = ((u+0.5)/w − 0.5)·2π, lat = (0.5 − (v+0.5)/h)·π; DESIGN §3)."""
+    lon = ((torch.arange(w, dtype=torch.float64) + 0.5) / w - 0.5) * 2.0 * math.pi
+    lat = (0.5 - (torch.arange(h, dtype=torch.float64) + 0.5) / h) * math.pi
+    grid = torch.stack([lon.sin()[None].expand(h, w), lon.cos()[None].expand(h, w),
+                        lat.sin()[:, None].expand(h, w), lat.cos()[:, None].expand(h, w)])
+    return grid.to(dtype=dtype, device=device)
 
 
 def depth_input(depth: np.ndarray, size) -> np.ndarray:
@@ -297,7 +322,7 @@ def build_geometry_encoder(geom_cfg, device=None, dtype=None) -> GeometryEncoder
         return None
     w, h = geom_cfg.input_size
     if name == "depth":
-        return DepthPatchEncoder((w, h)).freeze()
+        return DepthPatchEncoder((w, h), positional=getattr(geom_cfg, "positional", False)).freeze()
     if name == "panovggt":
         cfg = (PanoVGGTConfig.tiny() if geom_cfg.tiny else PanoVGGTConfig()).with_image_size(h, w)
         if w % cfg.patch_size or h % cfg.patch_size:

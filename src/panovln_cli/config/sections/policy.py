@@ -42,6 +42,8 @@ class GeometryConfig(Section):
     allow_pickle: bool = Field(False, description="let torch.load fully unpickle a trusted checkpoint; without it, "
                                                   "non-tensor objects (optimizer state, args) are read inertly")
     code_dir: str | None = Field(None, description="source checkout of an encoder without a package (DAP)")
+    positional: bool = Field(False, description="encoder 'depth': append sin/cos of each patch's longitude and "
+                             "latitude to its features, as a learned encoder's tokens carry their position")
     zero_init: bool = Field(False, description="zero the fusion MLP's last layer, so untrained fusion is the identity")
 
 
