@@ -51,6 +51,22 @@ def test_flags_become_config_values(run_cli, monkeypatch, tmp_path):
     assert c.name == "smoke/train-tiny"  # the default preset
 
 
+def test_resume_on_a_finished_run_says_so(run_cli, monkeypatch, tmp_path, capsys):
+    def fake_run(loaded, out, *, resume, progress, command, announce):
+        class R:  # what run_training returns when --resume finds every step done
+            steps = total_steps = 6000
+            losses = ()
+            samples_per_s = 0.0
+            final_dir = None
+
+        return R()
+
+    monkeypatch.setattr("panovln_cli.training.api.run_training", fake_run)
+    assert run_cli("train", "--out", str(tmp_path / "r"), "--resume") == 0
+    out = capsys.readouterr().out
+    assert "already trained: 6000/6000" in out and "nan" not in out
+
+
 @pytest.mark.parametrize("args", [
     ["--nnodes", "2", "--nproc-per-node", "2"],  # multi-node without a rendezvous endpoint
     ["--nnodes", "2", "--node-rank", "3", "--rdzv-endpoint", "h:1"],

@@ -152,10 +152,13 @@ def _run(loaded, out, resume) -> None:
         result = run_training(loaded, out_dir, resume=resume, progress=cb, command=command_line(),
                               announce=(console.print if is_main else None))
     if is_main:
-        last = result.losses[-1] if result.losses else float("nan")
-        first = result.losses[0] if result.losses else float("nan")
-        stdout.print(f"trained {result.steps}/{result.total_steps} steps; loss {first:.4f} -> {last:.4f}; "
-                     f"{result.samples_per_s:.2f} samples/s")
+        if not result.losses:  # --resume on a run that had already finished: nothing was trained
+            stdout.print(f"already trained: {result.steps}/{result.total_steps} steps were done before this "
+                         f"call (--resume found a finished run); raise train.max_steps or train.epochs to "
+                         f"train further, or use a new --out")
+        else:
+            stdout.print(f"trained {result.steps}/{result.total_steps} steps; loss {result.losses[0]:.4f} -> "
+                         f"{result.losses[-1]:.4f}; {result.samples_per_s:.2f} samples/s")
         if result.final_dir:
             stdout.print(f"checkpoint: {result.final_dir}")
 

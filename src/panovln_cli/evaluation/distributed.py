@@ -81,6 +81,19 @@ def write_worker_error(run_dir: str | Path, rank: int, exc: BaseException) -> No
     (Path(run_dir) / ERROR_FILE.format(rank=rank)).write_text(json.dumps(info))
 
 
+def clear_worker_errors(run_dir: str | Path) -> int:
+    """Remove the ranks' error files (stale ones from a killed run, or the other ranks' after the first
+    failure was reported); returns how many were removed."""
+    n = 0
+    for path in Path(run_dir).glob(ERROR_FILE.format(rank="*")):
+        try:
+            path.unlink()
+            n += 1
+        except OSError:
+            pass
+    return n
+
+
 def _worker_error(run_dir: Path, rank: int, code: int) -> PanovlnError:
     path = run_dir / ERROR_FILE.format(rank=rank)
     try:
@@ -115,6 +128,7 @@ def spawn_workers(run_dir: str | Path, n: int, *, overrides: Sequence[str] = (),
     extra = list(overrides)
     if not any(o.startswith("sim.threads=") for o in extra):
         extra.append(f"sim.threads={per}")
+    clear_worker_errors(run_dir)  # a killed earlier run's files must not be read as this run's
     try:
         for rank in range(n):
             cmd = [sys.executable, "-m", "panovln_cli.evaluation.worker", str(run_dir), str(rank), str(n), *extra]
@@ -148,3 +162,5 @@ def spawn_workers(run_dir: str | Path, n: int, *, overrides: Sequence[str] = (),
             except subprocess.TimeoutExpired:
                 p.kill()
         raise
+    finally:
+        clear_worker_errors(run_dir)
