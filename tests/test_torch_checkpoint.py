@@ -96,3 +96,13 @@ def test_the_panovggt_loader_reads_the_official_model_pt_without_allow_pickle(tm
     got = read_checkpoint(str(p))  # allow_pickle stays False; nothing in the file runs
     assert not (tmp_path / MARK).exists()
     assert set(got) == set(want) and all(torch.equal(got[k], want[k]) for k in want)
+
+
+def test_the_inert_reader_never_widens_torchs_own_allow_list(tmp_path):
+    from torch._weights_only_unpickler import _get_allowed_globals
+
+    before = set(_get_allowed_globals())
+    p = tmp_path / "model.pt"
+    _official_like(p, hostile=True)  # an unknown global forces the inert reader
+    load_training_checkpoint(p)
+    assert set(_get_allowed_globals()) == before

@@ -64,7 +64,7 @@ class _RestrictedPickle:
         def find_class(self, module: str, name: str) -> Any:
             from torch._weights_only_unpickler import _get_allowed_globals
 
-            allowed = _get_allowed_globals()
+            allowed = dict(_get_allowed_globals())  # a copy: torch caches that dict, never widen it globally
             allowed.update({f"{g.__module__}.{g.__qualname__}": g for g in allowed_globals()})
             obj = allowed.get(f"{module}.{name}")
             return obj if obj is not None else _inert_class(module, name)
