@@ -142,3 +142,28 @@ def test_written_paths_are_printed_verbatim(tmp_path, fake_mesh, capsys):
     assert rc == 0, capsys.readouterr().err
     printed = capsys.readouterr().out.splitlines()
     assert str(out / "topdown.png") in printed and str(out / "case.png") in printed
+
+
+def test_html_report(tmp_path, fake_mesh, capsys):
+    run = make_run(tmp_path / "run", [make_record("7"), make_record("8", seed=1)])
+    rc = main(["replay", str(run), "--html", "--episodes", "1", "--set", "replay.erp_height=32", "--set", "replay.dpi=50"])
+    assert rc == 0, capsys.readouterr().err
+    captured = capsys.readouterr()
+    index = run / "report" / "index.html"
+    assert str(index) in captured.out and "2 episodes (1 rendered)" in captured.err
+    assert (run / "report" / "ep" / "7" / "index.html").is_file()
+    assert not (run / "report" / "ep" / "8").exists()
+
+
+def test_html_report_bad_input_exit_2(tmp_path, fake_mesh, capsys):
+    run = make_run(tmp_path / "run")
+    assert main(["replay", str(run), "--html", "--episodes", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "--episodes" in err and "failures" in err and not (run / "report").exists()
+    assert main(["replay", str(tmp_path), "--html"]) == 2
+    err = capsys.readouterr().err
+    assert str(tmp_path / "meta.json") in err and "--out directory of a 'panovln eval' run" in err
+    assert main(["replay", str(run), "--episode", "7", "--episodes", "3"]) == 2
+    assert "--html" in capsys.readouterr().err
+    assert main(["replay", str(run), str(run), "--html"]) == 2
+    assert "one RUN" in capsys.readouterr().err

@@ -13,6 +13,7 @@ EXAMPLES = """
 \b
 Examples:
   panovln replay runs/eval --episode 12 [--video]        map + strip + case figure (+ mp4)
+  panovln replay runs/eval --html [--episodes failures]  RUN/report/index.html (offline HTML report)
   panovln replay --trial trials/hallway_01.jsonl         robot trial timeline + odometry
   panovln replay --plot uncertainty runs/eval            uncertainty.png + .csv
   panovln replay --plot horizon runs/h4_erp runs/h18_erp runs/h4_persp …
@@ -35,6 +36,14 @@ def _csv_ints(value: str | None) -> list[int] | None:
 @click.command("replay", epilog=EXAMPLES)
 @click.argument("inputs", nargs=-1, metavar="[RUN|STATS]...")
 @click.option("--episode", "episode", default=None, help="episode id to replay from RUN")
+@click.option("--html", "html", is_flag=True, default=False, help="write the HTML report RUN/report/index.html")
+@click.option(
+    "--episodes",
+    "episodes",
+    default=None,
+    metavar="N|failures|all",
+    help="episodes the --html report renders (default 20; the table lists all)",
+)
 @click.option("--video", is_flag=True, default=False, help="also write video.mp4 (one frame per position)")
 @click.option(
     "--steps", default=None, metavar="I,J,…", help="positions to mark instead of evenly spread calls"
@@ -87,6 +96,8 @@ def _csv_ints(value: str | None) -> list[int] | None:
 def replay(
     inputs: tuple[str, ...],
     episode: str | None,
+    html: bool,
+    episodes: str | None,
     video: bool,
     steps: str | None,
     markers: int | None,
@@ -112,12 +123,13 @@ def replay(
             ("--plot", plot is not None),
             ("--trial", bool(trials)),
             ("--episode", episode is not None and not attention),
+            ("--html", html),
         )
         if on
     ]
     if len(modes) != 1:
         raise ConfigError(
-            "choose exactly one of --episode, --trial, --plot, --attention"
+            "choose exactly one of --episode, --html, --trial, --plot, --attention"
             + (f" (got {', '.join(modes)})" if modes else ""),
             where="panovln replay",
             fix="see 'panovln replay --help' for examples",
@@ -170,6 +182,13 @@ def replay(
         plain(str(res["png"]), err=False)
         plain(str(res["csv"]), err=False)
         return
+    if html:
+        _html_report(inputs, episodes, video or rc.video, scenes_dir, rc, out)
+        return
+    if episodes is not None:
+        raise ConfigError(
+            "--episodes bounds the --html report", where="--episodes", fix="add --html, or use --episode ID"
+        )
     if trials:
         from ..replay.trial import render_trial
 
@@ -221,3 +240,27 @@ def replay(
         f"replayed episode {res['episode_id']}: markers at {res['markers']}"
         + (f", {res['frames']} frames in {t['video_s']:.1f} s" if "video" in res else "")
     )
+
+
+def _html_report(inputs: tuple[str, ...], episodes: str | None, video: bool, scenes_dir: str | None,
+                 rc: object, out: str | None) -> None:
+    from ..console import plain, progress
+    from ..replay.records import RunDir
+    from ..replay.report import build_report, parse_episode_bound
+
+    if len(inputs) != 1:
+        raise ConfigError(
+            "--html reports one RUN directory",
+            where="RUN",
+            fix="pass exactly one eval run directory: panovln replay RUN --html",
+        )
+    bound = parse_episode_bound(episodes)  # bad --episodes fails before any work
+    run = RunDir(inputs[0])
+    with progress("report episodes", None) as update:
+
+        def cb(done: int, total: int, info: str) -> None:
+            update(1, info=info, total=total)
+
+        res = build_report(run, out, episodes=bound, video=video, scenes_dir=scenes_dir, replay_cfg=rc, progress=cb)
+    plain(str(res["index"]), err=False)
+    plain(f"report of {res['episodes']} episodes ({res['rendered']} rendered): {res['index']}")

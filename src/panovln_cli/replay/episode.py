@@ -98,8 +98,11 @@ def replay_episode(
     fps: float | None = None,
     replay_cfg: Any = None,
     progress: Progress | None = None,
+    case: bool = True,
 ) -> dict:
     """Write ``topdown.png``, ``strip.png``, ``case.png`` (and ``video.mp4``) for one episode.
+
+    ``case=False`` skips the case figure (the HTML report shows the map and the strip instead).
 
     Returns a dict of written paths plus ``"timing"`` (seconds per phase) and ``"frames"``.
     """
@@ -167,21 +170,22 @@ def replay_episode(
             title=title,
             dpi=rc.dpi,
         )
-        result["case"] = strip.render_case(
-            out_dir / "case.png",
-            tdmap,
-            rec.positions,
-            rec.reference_locations,
-            goal,
-            success_r,
-            marks,
-            panos,
-            rec.instruction,
-            rec.metrics,
-            captions=captions,
-            title=title,
-            dpi=rc.dpi,
-        )["path"]
+        if case:
+            result["case"] = strip.render_case(
+                out_dir / "case.png",
+                tdmap,
+                rec.positions,
+                rec.reference_locations,
+                goal,
+                success_r,
+                marks,
+                panos,
+                rec.instruction,
+                rec.metrics,
+                captions=captions,
+                title=title,
+                dpi=rc.dpi,
+            )["path"]
         timing["figures_s"] = time.perf_counter() - t2
         if video:
             t3 = time.perf_counter()
