@@ -86,18 +86,25 @@ def _summary(run: RunDir, records: list[EpisodeRecord]) -> tuple[dict, str | Non
         return s.to_json(), "no summary.json (the run has not finished): recomputed from the records"
 
 
-def _thumbnail(src: Path, dst: Path) -> None:
+def _thumbnail(sim: Any, rec: EpisodeRecord, success_r: float, dst: Path) -> None:
+    """A clean map (no axes, legend or title) with the executed path, reference and goal."""
+    import io
+
     from PIL import Image
 
     from ..io import atomic_write_bytes
+    from .topdown import MapRaster
 
-    with Image.open(src) as im:
-        im = im.convert("RGB")
-        im.thumbnail((THUMB_PX * 2, THUMB_PX))
-        import io
-
-        buf = io.BytesIO()
-        im.save(buf, format="PNG", optimize=True)
+    raster = MapRaster(
+        sim.topdown_map(),
+        rec.positions,
+        rec.reference_locations,
+        goal=rec.goal_position,
+        success_radius=success_r,
+        max_size=THUMB_PX,
+    )
+    buf = io.BytesIO()
+    Image.fromarray(raster.frame(len(rec.positions) - 1)).save(buf, format="PNG", optimize=True)
     atomic_write_bytes(dst, buf.getvalue())
 
 
@@ -166,6 +173,7 @@ def _render_episodes(
 ) -> dict[str, dict]:
     """Render maps/strips (and videos) of ``chosen``, one simulator per scene; write their pages."""
     rendered: dict[str, dict] = {}
+    success_r = float(run.cfg_value("eval.success_distance_m", 3.0))
     order = sorted(range(len(chosen)), key=lambda i: (chosen[i].scene_id, i))  # one scene load per scene
     sim = None
     try:
@@ -178,7 +186,7 @@ def _render_episodes(
                 sim = open_simulator(run, rec.scene_id, scenes_dir=scenes_dir)
             d = tmp / "ep" / dirs[rec.episode_id]
             res = replay_episode(run, rec.episode_id, d, sim=sim, video=video, replay_cfg=rc, case=False)
-            _thumbnail(Path(res["topdown"]), d / "thumb.png")
+            _thumbnail(sim, rec, success_r, d / "thumb.png")
             rendered[rec.episode_id] = {"video": "video.mp4" if "video" in res else None}
             if progress is not None:
                 progress(done, len(chosen), f"episode {rec.episode_id}")

@@ -26,7 +26,7 @@ table.sortable th{cursor:pointer;user-select:none;white-space:nowrap}
 table.sortable th[aria-sort=ascending]::after{content:' \\25B2'}
 table.sortable th[aria-sort=descending]::after{content:' \\25BC'}
 tr.ok td.sr{background:#dff3e1}tr.fail td.sr{background:#f8dede}
-img.thumb{height:90px;display:block}
+img.thumb{max-height:80px;max-width:120px;display:block;margin:auto}
 .summary td:first-child{text-align:left;font-weight:600}
 .controls{margin:8px 0;display:flex;gap:14px;align-items:center}
 .controls input[type=search]{width:320px;padding:4px 6px}
@@ -119,7 +119,8 @@ def fmt(value: Any, spec: str = "{:.2f}") -> str:
         return "—"
     if math.isinf(v):
         return "∞"
-    return spec.format(v)
+    out = spec.format(v)
+    return out[1:] if out.startswith("-") and not out.strip("-0.") else out  # no "-0.00"
 
 
 def sort_value(value: Any) -> str:
