@@ -144,3 +144,16 @@ def test_dagger_round_end_to_end(run_cli, tmp_path, capsys):
     base = json.loads((out / "samples.json").read_text())["samples"]
     assert start["samples"] == base + len(roll["samples"])
     assert (out / "dagger-r1" / "final" / "panovln_policy.json").is_file()
+
+
+def test_train_tracker_missing_extra_exit_2(tmp_path, monkeypatch, capsys):
+    import sys as _sys
+
+    from panovln_cli.cli import main as _main
+
+    monkeypatch.setitem(_sys.modules, "wandb", None)
+    rc = _main(["train", "--set", "train.tracker=wandb", "--out", str(tmp_path / "t")])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert 'pip install "panovln[wandb]"' in err and "train.tracker=wandb" in err
+    assert not (tmp_path / "t").exists()

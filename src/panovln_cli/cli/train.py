@@ -92,6 +92,9 @@ def train(ctx, config, overrides, out, resume, dagger, max_steps, horizon, obser
     if dagger is not None:
         extra.append(f"train.dagger_rounds={dagger}")
     loaded = load(config, overrides, extra=extra)  # validate before launching anything
+    from ..tracking import require_tracker, train_tracker_kind
+
+    require_tracker(train_tracker_kind(loaded.config.train), "train")  # a missing extra fails before any work
     from ..training.launch import LaunchSpec, launch, needs_launch
 
     spec = None

@@ -39,7 +39,7 @@ from .sharding import check_unique_ids, pending, shard_episodes
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]
 # config keys that may change between a run and its resumption (they do not change results)
-RESUME_FREE_KEYS = ("eval.workers", "eval.batch", "sim.scene_cache", "bench.episodes", "sim.threads", "eval.fsync", "policy.device")
+RESUME_FREE_KEYS = ("eval.workers", "eval.batch", "eval.tracker", "eval.tracker_project", "sim.scene_cache", "bench.episodes", "sim.threads", "eval.fsync", "policy.device")
 RESUME_FREE_SECTIONS = ("train", "data", "robot", "replay", "geometry_pretrain")  # evaluation never reads them
 CURRENT_CONFIG = ".config.workers.yaml"  # the config local workers load (this invocation's)
 BATCH_SCENE_CACHE = 3  # scenes a batched run keeps loaded (episodes in flight run in scene order)
@@ -186,14 +186,34 @@ def running_info(records: Sequence[dict]) -> str:
     return f"SR {sr:.1f}  SPL {spl:.1f}"
 
 
+def running_metrics(records: Sequence[dict]) -> dict[str, float]:
+    """The tracker's running values: SR / SPL (%) over the episodes finished so far."""
+    n = max(1, len(records))
+    return {"eval/SR": 100.0 * sum(bool(r.get("success")) for r in records) / n,
+            "eval/SPL": 100.0 * sum(float(r.get("spl") or 0.0) for r in records) / n,
+            "eval/episodes": float(len(records))}
+
+
+def _open_tracker(cfg: Any, run_dir: Path) -> Any:
+    from ..tracking import open_tracker
+
+    kind = getattr(cfg.eval, "tracker", "none")
+    if kind == "none":
+        return None
+    return open_tracker(kind, run_dir, job="eval", project=cfg.eval.tracker_project,
+                        config=cfg.model_dump(mode="json"))
+
+
 def evaluate(loaded: LoadedConfig, out: str | Path, *, progress: Progress | None = None,
              command: list[str] | None = None, environ: dict | None = None,
              data_progress: Progress | None = None) -> EvalResult:
     from ..runs import prepare_run_dir
+    from ..tracking import require_tracker
 
     cfg = loaded.config
     run_dir = Path(out)
     rank, world, launcher = detect_world(environ)
+    require_tracker(cfg.eval.tracker, "eval")  # before the benchmark is built or a model loaded
     episodes, scenes_dir = load_benchmark(cfg, progress=data_progress, build=rank == 0)
     check_resumable(run_dir, cfg)
     if rank == 0 and not (run_dir / "meta.json").exists():
@@ -208,6 +228,8 @@ def evaluate(loaded: LoadedConfig, out: str | Path, *, progress: Progress | None
     if rank == 0 and len(seen) < total:  # a summary of fewer episodes would be stale
         (run_dir / SUMMARY_FILE).unlink(missing_ok=True)
 
+    tracker = _open_tracker(cfg, run_dir) if rank == 0 else None
+
     def tick(new: list[dict]) -> None:
         fresh = [r for r in new if str(r.get("episode_id")) in ids and str(r["episode_id"]) not in seen_ids]
         for r in fresh:
@@ -215,26 +237,34 @@ def evaluate(loaded: LoadedConfig, out: str | Path, *, progress: Progress | None
         seen.extend(fresh)
         if progress is not None and fresh:
             progress(len(seen), total, running_info(seen))
+        if tracker is not None and fresh:
+            tracker.log(running_metrics(seen), len(seen))
 
     if progress is not None:
         progress(len(seen), total, running_info(seen))
 
-    workers = int(cfg.eval.workers) if world == 1 else 1
-    if world > 1:  # one rank of torchrun / SLURM
-        mine = pending(shard_episodes(episodes, rank, world), done_records)
-        _run_local(cfg, scenes_dir, mine, rank_file(run_dir, rank), lambda r: tick([r]))
-        summary = finalize(run_dir, episodes, cleanup=False)
-        if summary is None:
-            log.info("rank %d/%d (%s) finished its share; the last rank to finish writes %s",
-                     rank, world, launcher, SUMMARY_FILE)
-    elif workers > 1 and len(pending(episodes, done_records)) > 1:
-        atomic_write_text(run_dir / CURRENT_CONFIG, config_to_yaml(worker_config(cfg, workers)))
-        spawn_workers(run_dir, workers, on_records=tick)
-        summary = finalize(run_dir, episodes, cleanup=True)
-    else:
-        mine = pending(episodes, done_records)
-        _run_local(cfg, scenes_dir, mine, run_dir / EPISODES_FILE, lambda r: tick([r]))
-        summary = finalize(run_dir, episodes, cleanup=True)
+    try:
+        workers = int(cfg.eval.workers) if world == 1 else 1
+        if world > 1:  # one rank of torchrun / SLURM
+            mine = pending(shard_episodes(episodes, rank, world), done_records)
+            _run_local(cfg, scenes_dir, mine, rank_file(run_dir, rank), lambda r: tick([r]))
+            summary = finalize(run_dir, episodes, cleanup=False)
+            if summary is None:
+                log.info("rank %d/%d (%s) finished its share; the last rank to finish writes %s",
+                         rank, world, launcher, SUMMARY_FILE)
+        elif workers > 1 and len(pending(episodes, done_records)) > 1:
+            atomic_write_text(run_dir / CURRENT_CONFIG, config_to_yaml(worker_config(cfg, workers)))
+            spawn_workers(run_dir, workers, on_records=tick)
+            summary = finalize(run_dir, episodes, cleanup=True)
+        else:
+            mine = pending(episodes, done_records)
+            _run_local(cfg, scenes_dir, mine, run_dir / EPISODES_FILE, lambda r: tick([r]))
+            summary = finalize(run_dir, episodes, cleanup=True)
+        if tracker is not None and summary is not None:
+            tracker.summary({f"eval/{k}": v for k, v in summary.to_json().items()})
+    finally:
+        if tracker is not None:
+            tracker.finish()
     return EvalResult(run_dir, summary, len(seen), total, rank, world)
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import ConfigError, MissingDependencyError
+from ..errors import ConfigError
 from ..io import JsonlAppender
 from . import checkpoint as ckpt
 from .distributed import DistInfo, all_reduce_mean, barrier, shard_indices, unwrap, wrap_model
@@ -252,14 +252,16 @@ class Trainer:
         return final
 
     def _tensorboard(self):
-        if not (self.cfg.tensorboard and self.dist.is_main):
+        """The run's tracker (train.tracker; train.tensorboard=true means tensorboard), rank 0 only."""
+        from ..tracking import Tracker, open_tracker, train_tracker_kind
+
+        kind = train_tracker_kind(self.cfg)
+        if kind == "none" or not self.dist.is_main:
             return None
-        try:
-            from torch.utils.tensorboard import SummaryWriter
-        except ImportError as exc:
-            raise MissingDependencyError("tensorboard", install="pip install tensorboard",
-                                         purpose="train.tensorboard=true scalars") from exc
-        return SummaryWriter(str(self.out / "tensorboard"))
+        cfg = self.cfg.model_dump(mode="json") if hasattr(self.cfg, "model_dump") else None
+        tracker: Tracker = open_tracker(kind, self.out, job="train",
+                                        project=getattr(self.cfg, "tracker_project", "panovln"), config=cfg)
+        return tracker
 
     # ----------------------------------------------------------------- loop
     def run(self, *, resume: bool = False) -> TrainResult:
@@ -334,8 +336,7 @@ class Trainer:
                     if metrics and (step % self.cfg.log_every == 0 or step == total or step == 1):
                         metrics.write(rec)
                     if tb is not None:
-                        tb.add_scalar("train/loss", loss_mean, step)
-                        tb.add_scalar("train/grad_norm", float(gnorm), step)
+                        tb.log({"train/" + k: v for k, v in rec.items() if k not in ("event", "step")}, step)
                     if self.progress:
                         self.progress(step, total, f"train: loss {loss_mean:.4f}")
                     if step % self.cfg.save_every == 0 or step == total:
@@ -350,7 +351,8 @@ class Trainer:
                                "samples_per_s": n_run / max(elapsed, 1e-9)})
                 metrics.close()
             if tb is not None:
-                tb.close()
+                tb.summary({"train/steps": step, "train/samples_per_s": n_run / max(time.perf_counter() - t_run, 1e-9)})
+                tb.finish()
         result.steps = step
         result.samples_per_s = n_run / max(time.perf_counter() - t_run, 1e-9)
         return result

@@ -33,4 +33,8 @@ class EvalConfig(Section):
                                           "forward actions (default: at the step limit)")
     history_cache_frames: int = Field(HISTORY_CACHE_FRAMES, ge=0, description="rendered history frames cached")
     fsync: bool = Field(True, description="fsync episodes.jsonl after every record")
+    tracker: Literal["none", "tensorboard", "wandb"] = Field(
+        "none", description="experiment tracker for the running SR/SPL and the final summary (optional extras "
+        "panovln[tensorboard] / panovln[wandb]; WANDB_MODE=offline works without a network)")
+    tracker_project: str = Field("panovln", description="W&B project (WANDB_PROJECT overrides)")
     metrics_tolerance: float = Field(1e-6, gt=0, description="relative tolerance when metrics are re-checked")

@@ -44,7 +44,11 @@ class TrainConfig(Section):
     save_every: int = Field(500, ge=1, description="atomic checkpoint every K optimizer steps (and at the end)")
     keep_checkpoints: int | None = Field(3, ge=1, description="keep the newest N step checkpoints (None: all)")
     log_every: int = Field(10, ge=1)
-    tensorboard: bool = False
+    tensorboard: bool = Field(False, description="same as tracker=tensorboard (kept for old configs)")
+    tracker: Literal["none", "tensorboard", "wandb"] = Field(
+        "none", description="experiment tracker for loss, learning rates and throughput (optional extras "
+        "panovln[tensorboard] / panovln[wandb]; WANDB_MODE=offline works without a network)")
+    tracker_project: str = Field("panovln", description="W&B project (WANDB_PROJECT overrides)")
     num_workers: int = Field(2, ge=0)
     frame_cache_dir: str | None = Field(None, description="rendered-frame cache (default: OUT/frames)")
     max_episodes: int | None = Field(None, ge=1, description="use only the first N training episodes")
