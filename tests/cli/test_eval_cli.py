@@ -120,3 +120,15 @@ def test_batch_flag_sets_eval_batch_and_bad_values_exit_2(fake, tmp_path, capsys
     assert "--batch" in capsys.readouterr().err
     assert main(["eval", "--policy", "random", "--set", "eval.batch=0", "--out", str(tmp_path / "z2")]) == 2
     assert "eval.batch" in capsys.readouterr().err
+
+
+def test_eval_tracker_missing_extra_exit_2(tmp_path, monkeypatch, capsys):
+    import sys as _sys
+
+    from panovln_cli.cli import main as _main
+
+    monkeypatch.setitem(_sys.modules, "wandb", None)
+    out = tmp_path / "e"
+    assert _main(["eval", "--policy", "oracle", "--set", "eval.tracker=wandb", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert 'pip install "panovln[wandb]"' in err and "eval.tracker=wandb" in err and not out.exists()
