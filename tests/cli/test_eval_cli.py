@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 import pytest
 
-from evaluation.eval_fakes import PlaneSim, episodes
+from evaluation.eval_fakes import PlaneSim, episodes, patch_evaluation
 from panovln_cli.cli import main
 from panovln_cli.cli.eval_cmd import default_policy_overrides, flag_overrides
 from panovln_cli.evaluation import evaluate as ev
@@ -17,8 +17,7 @@ from panovln_cli.evaluation import evaluate as ev
 @pytest.fixture
 def fake(monkeypatch):
     eps = episodes(5)
-    monkeypatch.setattr(ev, "load_benchmark", lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
-    monkeypatch.setattr(ev, "build_simulator", lambda cfg, scenes_dir: PlaneSim())
+    patch_evaluation(monkeypatch, eps, PlaneSim)
     return eps
 
 

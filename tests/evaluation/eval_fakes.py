@@ -106,3 +106,13 @@ def episodes(n=6):
         goal = (6 * math.sin(ang), 0.0, -6 * math.cos(ang))
         out.append(make_episode(i, scene=f"s{i % 3}", goal=goal, heading=0.3 * i))
     return out
+
+
+def patch_evaluation(monkeypatch, eps, sim_factory=PlaneSim):
+    """Make ``evaluate`` read ``eps`` (honouring ``bench.episodes``) and build ``sim_factory()`` simulators."""
+    from panovln_cli.evaluation import evaluate as ev
+
+    monkeypatch.setattr(ev, "load_benchmark",
+                        lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
+    monkeypatch.setattr(ev, "build_simulator", lambda cfg, scenes_dir: sim_factory())
+    return eps

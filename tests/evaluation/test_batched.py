@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from eval_fakes import PlaneSim, episodes
+from eval_fakes import PlaneSim, episodes, patch_evaluation
 
 from panovln_cli.cge import CGE, RandomK
 from panovln_cli.config import load_config
@@ -139,8 +139,7 @@ def test_eval_batch_0_is_a_config_error():
 @pytest.fixture
 def fake(monkeypatch):
     eps = episodes(6)
-    monkeypatch.setattr(ev, "load_benchmark", lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
-    monkeypatch.setattr(ev, "build_simulator", lambda cfg, scenes_dir: PatternSim())
+    patch_evaluation(monkeypatch, eps, PatternSim)
     return eps
 
 

@@ -6,7 +6,7 @@ import json
 import sys
 
 import pytest
-from eval_fakes import PlaneSim, episodes
+from eval_fakes import PlaneSim, episodes, patch_evaluation
 
 from panovln_cli.config import load_config
 from panovln_cli.errors import MissingDependencyError
@@ -16,8 +16,7 @@ from panovln_cli.evaluation import evaluate as ev
 @pytest.fixture
 def fake(monkeypatch):
     eps = episodes(4)
-    monkeypatch.setattr(ev, "load_benchmark", lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
-    monkeypatch.setattr(ev, "build_simulator", lambda cfg, scenes_dir: PlaneSim())
+    patch_evaluation(monkeypatch, eps, PlaneSim)
     return eps
 
 
