@@ -19,6 +19,7 @@ from panovln_cli.errors import DataError
 from panovln_cli.policy import inputs as I
 from panovln_cli.policy.backbone import build_tiny_backbone
 from panovln_cli.policy.decoding import ActionVocabulary
+from panovln_cli.policy.image_processing import token_grid
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -89,8 +90,8 @@ def test_paper_token_counts_360_and_70(bb):
     assert call.visual_tokens == 360 + 10 * 70 == 1060
     assert int((call.input_ids == bb.config.image_token_id).sum()) == 1060
     assert call.budget()["visual_tokens"] == 1060
-    assert I.token_grid(bb.image_processor, 960, 374) == (12, 30)
-    assert I.token_grid(bb.image_processor, 448, 174) == (5, 14)
+    assert token_grid(bb.image_processor, 960, 374) == (12, 30)
+    assert token_grid(bb.image_processor, 448, 174) == (5, 14)
 
 
 def test_text_expansion_matches_the_processor(bb):
@@ -147,7 +148,7 @@ def test_input_side_pickles_and_builds_the_same_example(bb):
 def test_fast_image_preprocessing_gives_the_processors_pixel_values_bit_for_bit(kind):
     torch = pytest.importorskip("torch")
     from panovln_cli.policy.backbone import spec_for
-    from panovln_cli.policy.inputs import _fast_ok, fast_process_image, hf_process_image
+    from panovln_cli.policy.image_processing import _fast_ok, fast_process_image, hf_process_image
     from panovln_cli.policy.processors import make_image_processor
 
     ip = make_image_processor(spec_for(kind), min_pixels=1024)
@@ -164,7 +165,7 @@ def test_fast_image_preprocessing_gives_the_processors_pixel_values_bit_for_bit(
 
 def test_fast_image_preprocessing_leaves_unusual_processors_to_the_processor():
     from panovln_cli.policy.backbone import spec_for
-    from panovln_cli.policy.inputs import _fast_ok
+    from panovln_cli.policy.image_processing import _fast_ok
     from panovln_cli.policy.processors import make_image_processor
 
     ip = make_image_processor(spec_for("qwen3_5"))
