@@ -98,3 +98,41 @@ def test_episode_restart_without_reset_clears_cache(policy):
     policy.reset()
     ref = policy.plan(PolicyInput("go", 11, b[11], ListHistory(b), episode_id=""))
     assert np.array_equal(got.q, ref.q)
+
+
+def test_replayed_lookups_match_the_policy_cache(policy):
+    """``replay_history_lookups`` counts exactly the history hits/misses the policy's calls make."""
+    from functools import partial
+
+    from panovln_cli.policy.history_cache import replay_history_lookups
+    from panovln_cli.policy.inputs import history_indices
+
+    cfg = policy.cfg
+    rng = np.random.default_rng(5)
+    frames = [rng.integers(0, 255, (60, 120, 3), dtype=np.uint8) for _ in range(50)]
+    steps = list(range(0, 50, 4))
+    _, stats = _episode(policy, frames, steps, cache=True)
+    rule = partial(history_indices, max_frames=cfg.history_max_frames, window=cfg.history_window,
+                   mode=cfg.history_sampling)
+    rep = replay_history_lookups(rule, steps, cfg.history_window)
+    assert stats["hits"] == rep.hits > 0
+    assert stats["misses"] == rep.misses + len(steps)  # the policy also encodes each current frame
+
+
+def test_grid_history_keeps_reusing_frames_over_a_500_step_episode():
+    """Exactly 10 frames per call (issue 16 item 15) without losing the cache's reuse: history hit
+    rate over a 500-step episode with a call every 4 steps (measured 0.927; linspace 0.610)."""
+    from functools import partial
+
+    from panovln_cli.config.sections.policy import HISTORY_MAX_FRAMES, HISTORY_WINDOW
+    from panovln_cli.policy.history_cache import replay_history_lookups
+    from panovln_cli.policy.inputs import history_indices
+
+    steps = list(range(0, 500, 4))
+    rates = {}
+    for mode in ("grid", "linspace"):
+        rule = partial(history_indices, max_frames=HISTORY_MAX_FRAMES, window=HISTORY_WINDOW, mode=mode)
+        st = replay_history_lookups(rule, steps, HISTORY_WINDOW)
+        assert st.hits + st.misses == sum(len(rule(c)) for c in steps)
+        rates[mode] = st.hits / (st.hits + st.misses)
+    assert rates["grid"] >= 0.9 and rates["linspace"] < 0.7

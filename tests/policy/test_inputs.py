@@ -81,6 +81,30 @@ def test_history_indices_rule():
     assert len(a & b) >= 9
 
 
+def test_grid_history_is_exactly_m_frames_spread_over_the_window():
+    """Appendix A: up to 10 frames from the latest 100 -- exactly 10 once 10 past frames exist
+    (the old grid gave 6-9 at steps 11-100), uniform over the latest min(100, n)."""
+    from panovln_cli.config.sections.policy import HISTORY_MAX_FRAMES, HISTORY_WINDOW
+
+    assert (HISTORY_MAX_FRAMES, HISTORY_WINDOW) == (10, 100)
+    m, w = HISTORY_MAX_FRAMES, HISTORY_WINDOW
+    for step in range(1, 600):
+        idx = I.history_indices(step, m, w)
+        lo = max(0, step - w)
+        n = step - lo
+        assert len(idx) == min(m, n) and idx == sorted(set(idx)), step
+        if n <= m:
+            continue
+        s = n // m
+        assert all(i % s == 0 for i in idx)  # on the absolute grid of stride s
+        assert idx[0] - lo < s and step - 1 - idx[-1] < s  # spans the whole window
+        assert set(np.diff(idx)) <= {s, 2 * s}  # evenly spread
+    # other sizes keep the count too
+    for m2, w2 in ((4, 30), (7, 64), (1, 10)):
+        for step in range(1, 200):
+            assert len(I.history_indices(step, m2, w2)) == min(m2, step, w2)
+
+
 def test_paper_token_counts_360_and_70(bb):
     cfg = PolicyConfig(backbone="qwen3_5")
     frames = [_erp(1920, 960, s) for s in range(10)]

@@ -12,8 +12,7 @@ from panovln_cli.policy.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.sim.base import Observation
 from panovln_cli.training.dataset import TrainDataset
 from panovln_cli.training.frames import FrameCache, FrameKey, state_headings, trajectory_poses
-from panovln_cli.training.samples import (all_frame_keys, build_samples, default_history_indices, frame_keys,
-                                          history_indices, samples_for_episode)
+from panovln_cli.training.samples import all_frame_keys, build_samples, frame_keys, history_indices, samples_for_episode
 
 
 class FakeSim:
@@ -119,11 +118,16 @@ def test_sharded_ensure_splits_episodes(tmp_path):
     assert a > 0 and b > 0 and a + b == len(set(keys))
 
 
-def test_default_history_rule():
-    assert default_history_indices(0, 10, 100) == []
-    assert default_history_indices(5, 10, 100) == [0, 1, 2, 3, 4]
-    got = default_history_indices(150, 10, 100)
-    assert len(got) == 10 and got[0] == 50 and got[-1] == 149
+def test_training_history_rule_is_the_policy_rule():
+    from panovln_cli.policy.inputs import history_indices as policy_rule
+
+    for step in (0, 5, 15, 57, 150):
+        for mode in ("grid", "linspace"):
+            assert history_indices(step, 10, 100, mode) == policy_rule(step, 10, 100, mode)
+    assert len(history_indices(15, 10, 100)) == 10
+
+
+def test_frame_key_relpath():
     assert FrameKey("a/b.glb", "1", 3, (8, 4)).relpath().as_posix() == "a__b.glb/1/erp-8x4/00003.png"
 
 

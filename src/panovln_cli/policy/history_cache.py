@@ -16,7 +16,7 @@ older than the window are dropped (:meth:`prune`), bounding a bucket at ``window
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -121,3 +121,26 @@ class HistoryFeatureCache:
 
     def __len__(self) -> int:
         return sum(len(b.entries) for b in self.buckets.values())
+
+
+def replay_history_lookups(rule: Callable[[int], list[int]], steps: Iterable[int], window: int,
+                           cache: HistoryFeatureCache | None = None) -> CacheStats:
+    """The history lookups of one episode's calls at ``steps`` (current-frame indices), made the way
+    :meth:`PanoVLNPolicy._prepare` makes them -- sampled frames looked up, misses stored, frames
+    older than ``window`` pruned -- without encoding anything. Returns the history hits/misses
+    (the policy's own stats also count the current frame of each call as a miss); measures how
+    well a sampling ``rule`` (``step -> indices``) reuses frames (``benchmarks/bench_history_cache.py``)."""
+    cache = cache if cache is not None else HistoryFeatureCache()
+    cache.reset()
+    feats = ImageFeatures(None, (1, 2, 2), 2)  # placeholder: only presence is counted
+    for cur in steps:
+        cache.select("replay", cur)
+        idx = rule(cur)
+        for i in idx:
+            key = cache.key(i, (1, 1), "erp")
+            if cache.get(key) is None:
+                cache.record_encoded(4)
+                cache.put(key, feats)
+        if idx:
+            cache.prune(max(0, cur - window))
+    return cache.stats

@@ -33,13 +33,22 @@ IGNORE_INDEX = -100
 
 
 def history_indices(step: int, max_frames: int, window: int, mode: str = "grid") -> list[int]:
-    """Indices of up to ``max_frames`` history frames among the ``window`` observations before ``step``.
+    """Indices of the history frames among the ``window`` observations before ``step``.
 
-    ``step`` is the current frame's index (frames ``0..step-1`` are the past). Deterministic.
-    ``grid``: every s-th frame of a fixed absolute grid, ``s = ceil(n/max_frames)`` for ``n``
-    available frames, the latest ``max_frames`` grid frames — uniform over the window and stable
-    from call to call (what lets the history cache reuse frames). ``linspace``: ``max_frames``
-    evenly spaced frames from the oldest to the newest available one.
+    ``step`` is the current frame's index (frames ``0..step-1`` are the past). Deterministic; the
+    one rule of training samples, DAgger, evaluation and the robot server. With ``n`` available
+    frames (the latest ``min(window, step)``), exactly ``min(max_frames, n)`` are returned — all of
+    them while ``n <= max_frames`` (Appendix A: up to M = 10 from the latest 100).
+
+    ``grid``: a grid of stride ``s = n // max_frames`` anchored to absolute step numbers (frames
+    ``0, s, 2s, ...``); its ``g`` points inside the window (``max_frames <= g < 2·max_frames``) are
+    all taken when ``g == max_frames`` (always, once a 100-frame window is full) and otherwise
+    ``max_frames`` of them evenly by rank, oldest and newest included. The picks span the whole
+    window (first within ``s`` of its start, last within ``s`` of ``step``), are spaced ``s`` or
+    ``2s`` apart, and stay on the same absolute grid from call to call, which is what lets the
+    history cache reuse their vision features (``benchmarks/bench_history_cache.py``).
+    ``linspace``: ``max_frames`` evenly spaced frames from the oldest to the newest available one
+    (uniform, but shifted with every call, so little is reused).
     """
     if step <= 0 or max_frames <= 0:
         return []
@@ -52,9 +61,12 @@ def history_indices(step: int, max_frames: int, window: int, mode: str = "grid")
         return sorted({int(i) for i in pick})
     if mode != "grid":
         raise ValueError(f"unknown history sampling '{mode}' (grid | linspace)")
-    s = math.ceil(n / max_frames)
-    first = math.ceil(lo / s) * s
-    return list(range(first, step, s))[-max_frames:]
+    s = n // max_frames
+    grid = list(range(math.ceil(lo / s) * s, step, s))
+    if len(grid) == max_frames:
+        return grid
+    ranks = np.linspace(0, len(grid) - 1, max_frames).round().astype(int)
+    return [grid[int(r)] for r in ranks]
 
 
 # --------------------------------------------------------------------------- images

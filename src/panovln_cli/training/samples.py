@@ -37,26 +37,11 @@ class TrainSample:
 
 
 def history_indices(step: int, max_frames: int, window: int, mode: str = "grid") -> list[int]:
-    """The policy's history rule (``policy.inputs.history_indices``, the single source of truth)."""
-    try:
-        from ..policy.inputs import history_indices as policy_rule
-    except ImportError:  # policy package without inputs: the same uniform rule
-        return default_history_indices(step, max_frames, window)
+    """The policy's history rule (``policy.inputs.history_indices``, the single source of truth:
+    training samples, DAgger and evaluation all sample history with it)."""
+    from ..policy.inputs import history_indices as policy_rule
+
     return list(policy_rule(step, max_frames, window, mode))
-
-
-def default_history_indices(step: int, max_frames: int, window: int) -> list[int]:
-    """Up to ``max_frames`` evenly spaced frames among the latest ``window`` before ``step``."""
-    import numpy as np
-
-    if step <= 0 or max_frames <= 0:
-        return []
-    lo = max(0, step - window)
-    avail = list(range(lo, step))
-    if len(avail) <= max_frames:
-        return avail
-    pick = np.linspace(lo, step - 1, max_frames).round().astype(int)
-    return sorted(set(int(i) for i in pick))
 
 
 def samples_for_episode(episode: Any, cfg: Any, *, states: Iterable[int] | None = None,

@@ -82,8 +82,9 @@ class PolicyConfig(Section):
     history_max_frames: int = Field(HISTORY_MAX_FRAMES, ge=0)
     history_window: int = Field(HISTORY_WINDOW, ge=1)
     history_sampling: Literal["grid", "linspace"] = Field(
-        "grid", description="uniform history sampling: 'grid' = every s-th frame on a fixed absolute grid "
-        "(s = ceil(window/M); stable across calls, so the history cache reuses frames), "
+        "grid", description="uniform history sampling, exactly min(M, n) of the n frames in the window: "
+        "'grid' = frames of a fixed absolute grid of stride s = n // M spread over the window "
+        "(stable across calls, so the history cache reuses frames), "
         "'linspace' = M evenly spaced frames over the window")
     history_cache: bool = Field(True, description="reuse vision features of history frames across calls")
     image_min_pixels: int | None = Field(IMAGE_MIN_PIXELS, ge=1, description="processor min pixels (None: the model's)")
