@@ -8,11 +8,12 @@ and the speed-up of ``--workers 2`` over 1 (processes, episodes sharded by scene
 
 With ``--policy-batch K`` it measures batched evaluation instead (issue 15): episodes/s of the shipped
 tiny policy (``--checkpoint``, default ``checkpoints/tiny-synthetic``) with CGE on the synthetic
-val_unseen split at ``eval.batch`` 1 and K, interleaved ``--repeat`` times in one process, the
-medians and their ratio, and whether the two runs wrote the same actions.
+val_unseen split at ``eval.batch`` 1 and each K, interleaved ``--repeat`` times in one process, the
+medians and their ratios, whether every batch size wrote the same actions as batch 1, and the
+``forward`` policy (no model, never stops) as the simulator-only ceiling.
 
     python benchmarks/bench_eval.py [--episodes N] [--height H] [--skip-workers]
-    python benchmarks/bench_eval.py --policy-batch 8 [--episodes 8] [--repeat 2]
+    python benchmarks/bench_eval.py --policy-batch 2,4,8,16 [--episodes 16] [--repeat 2] [--skip-forward]
 
 The numbers depend on the machine's load; the load average is printed with them.
 """
@@ -44,17 +45,28 @@ def _run(loaded, out: Path):
     return dt, len(recs), steps, renders, res.summary
 
 
+def _batches(spec: str) -> list[int]:
+    try:
+        ks = sorted({int(x) for x in str(spec).split(",") if x.strip()})
+    except ValueError:
+        ks = []
+    if not ks or ks[0] < 1:
+        raise SystemExit(f"--policy-batch: expected K or a comma list of batch sizes >= 1, got {spec!r}")
+    return ks
+
+
 def policy_batch(args) -> int:
-    """episodes/s of the tiny policy at eval.batch 1 vs K (medians over interleaved repeats)."""
+    """episodes/s of the tiny policy at eval.batch 1 and each K (medians over interleaved repeats).
+
+    Also times the ``forward`` reference policy (never stops, no model: the simulator's own cost per
+    episode, a ceiling for any batch size) on the same episodes.
+    """
     import statistics
 
     from panovln_cli.config import load_config
     from panovln_cli.evaluation.records import read_records
 
-    k = int(args.policy_batch)
-    if k < 1:
-        print("--policy-batch must be >= 1", file=sys.stderr)
-        return 2
+    sizes = sorted({1, *_batches(args.policy_batch)})
     base = ["policy.name=panovln", f"policy.checkpoint={args.checkpoint}", "cge.strategy=cge", "eval.fsync=false",
             f"bench.episodes={args.episodes or 8}"]
     if args.data:
@@ -62,21 +74,34 @@ def policy_batch(args) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench-eval-batch-"))
     print(f"cores: {os.cpu_count()}  load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     _run(load_config("base/cpu", base + ["bench.episodes=1", "eval.batch=1"]), tmp / "warm")
-    rates: dict[int, list[float]] = {1: [], k: []}
+    rates: dict[str, list[float]] = {str(b): [] for b in sizes}
+    rates["forward"] = []
     actions: dict[int, dict] = {}
     for r in range(max(1, args.repeat)):
-        for b in (1, k):
+        for b in sizes:
             out = tmp / f"b{b}-{r}"
             dt, n, steps, renders, s = _run(load_config("base/cpu", base + [f"eval.batch={b}"]), out)
             recs = read_records(out)
             calls = sum(len(x["plans"]) for x in recs.values())
             actions[b] = {i: x["actions"] for i, x in recs.items()}
-            rates[b].append(n / dt)
+            rates[str(b)].append(n / dt)
             print(f"batch {b:3d} (repeat {r}): {n} ep, {steps} steps, {calls} calls, {renders} renders in {dt:7.2f} s"
                   f"  {n / dt:.3f} ep/s  {calls / dt:6.1f} calls/s  SR {s.SR:.1f}", flush=True)
-    m1, mk = statistics.median(rates[1]), statistics.median(rates[k])
-    print(f"median episodes/s: batch 1 {m1:.3f}, batch {k} {mk:.3f}; speed-up {mk / m1:.2f}x")
-    print(f"same actions in every episode: {actions[1] == actions[k]}")
+        if not args.skip_forward:
+            fwd = [x for x in base if not x.startswith(("policy.checkpoint", "policy.name"))] + ["policy.name=forward"]
+            dt, n, steps, _, s = _run(load_config("base/cpu", fwd), tmp / f"forward-{r}")
+            rates["forward"].append(n / dt)
+            print(f"forward (no model, never stops) (repeat {r}): {n} ep, {steps} steps in {dt:7.2f} s"
+                  f"  {n / dt:.3f} ep/s", flush=True)
+    m1 = statistics.median(rates["1"])
+    print("\nmedian episodes/s (speed-up over batch 1):")
+    for b in sizes:
+        mb = statistics.median(rates[str(b)])
+        same = actions[b] == actions[1]
+        print(f"  batch {b:3d}: {mb:.3f} ep/s  {mb / m1:5.2f}x  same actions as batch 1: {same}")
+    if rates["forward"]:
+        mf = statistics.median(rates["forward"])
+        print(f"  forward : {mf:.3f} ep/s  (simulator only; {mf / m1:.1f}x batch 1)")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}  (shared machine: noisy timings)")
     shutil.rmtree(tmp, ignore_errors=True)
     return 0
@@ -88,8 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--height", type=int, default=240, help="ERP height rendered (width 2x)")
     ap.add_argument("--data", default=None, help="synthetic benchmark folder (default: bench.synthetic_dir)")
     ap.add_argument("--skip-workers", action="store_true")
-    ap.add_argument("--policy-batch", type=int, default=None, metavar="K",
-                    help="compare eval.batch 1 and K with the tiny PanoVLN checkpoint instead")
+    ap.add_argument("--policy-batch", default=None, metavar="K[,K...]",
+                    help="episodes/s of the tiny PanoVLN checkpoint at eval.batch 1 and each K (e.g. 2,4,8,16)")
+    ap.add_argument("--skip-forward", action="store_true", help="--policy-batch: skip the forward-policy row")
     ap.add_argument("--checkpoint", default="checkpoints/tiny-synthetic")
     ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions (--policy-batch)")
     args = ap.parse_args(argv)

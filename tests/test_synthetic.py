@@ -220,3 +220,13 @@ def test_val_dev_ids_follow_val_unseen_so_val_unseen_ids_do_not_move(built):
     b = cfg.bench
     n_before = b.houses_train * (b.episodes_per_house + b.val_seen_per_house)
     assert min(ids["val_unseen"]) == n_before + 1 and min(ids["val_dev"]) == max(ids["val_unseen"]) + 1
+
+
+def test_eval_step_budget_does_not_change_the_benchmark():
+    """eval.max_steps is a budget of the evaluation: an eval preset with a shorter budget
+    (smoke/eval-ablation: 120) must reuse the default benchmark, not rebuild it without long episodes."""
+    from panovln_cli.synthetic import config_hash
+
+    default = load_config("base/cpu").config
+    assert config_hash(load_config("base/cpu", ["eval.max_steps=120"]).config) == config_hash(default)
+    assert config_hash(load_config("smoke/eval-ablation").config) == config_hash(default)

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from .config.sections.eval import MAX_EPISODE_STEPS  # the episodes' step bound, not eval.max_steps
 from .errors import DataError
 
 log = logging.getLogger(__name__)
@@ -75,7 +76,7 @@ def episode_params(cfg: Any) -> dict[str, Any]:
     b, s = cfg.bench, cfg.sim
     return {"version": SYNTHETIC_VERSION, "seed": b.seed, "min_geodesic_m": b.min_geodesic_m,
             "max_geodesic_m": b.max_geodesic_m, "cross_room_fraction": b.cross_room_fraction,
-            "goal_radius_m": cfg.eval.success_distance_m, "max_steps": cfg.eval.max_steps,
+            "goal_radius_m": cfg.eval.success_distance_m, "max_steps": MAX_EPISODE_STEPS,
             "sim": {k: getattr(s, k) for k in ("grid_cell_m", "agent_radius_m", "agent_height_m",
                                               "max_step_height_m", "forward_step_m", "turn_angle_deg",
                                               "allow_sliding") if hasattr(s, k)}}
@@ -159,7 +160,7 @@ def _sample_house_episodes(cfg: Any, sim: Any, sidecar: dict, n: int, rng: np.ra
             continue
         heading = float(rng.uniform(-math.pi, math.pi))
         actions, locations = shortest_path_actions(sim, AgentState.from_heading(start, heading), goal,
-                                                   max_steps=cfg.eval.max_steps)
+                                                   max_steps=MAX_EPISODE_STEPS)
         if not (sim.geodesic_distance(locations[-1], goal) <= FEASIBLE_M):
             rejected += 1
             continue
