@@ -39,11 +39,19 @@ def load_policy_weights(cfg: Any) -> Callable[[Any, Path], None]:
     def load(net: Any, directory: Path) -> None:
         from ..policy.model import PanoVLNPolicy
 
+        from ..errors import DataError
+
         other = PanoVLNPolicy.from_pretrained(str(directory), runtime=cfg.policy).network
-        missing, unexpected = net.load_state_dict(other.state_dict(), strict=False)
+        fix = ("resume with the -c/--set policy settings the run was started with (OUT/config.resolved.yaml), "
+               "or train into a new --out")
+        try:
+            missing, unexpected = net.load_state_dict(other.state_dict(), strict=False)
+        except RuntimeError as e:  # tensor shapes differ (torch raises even with strict=False)
+            raise DataError(f"the checkpoint does not match the network this config builds: "
+                            f"{str(e).splitlines()[-1].strip()}", where=str(directory), fix=fix) from e
         if missing or unexpected:
-            raise RuntimeError(f"checkpoint {directory} does not match the network: "
-                               f"missing {missing[:3]}, unexpected {unexpected[:3]}")
+            raise DataError(f"the checkpoint does not match the network this config builds: missing "
+                            f"{missing[:3]}, unexpected {unexpected[:3]}", where=str(directory), fix=fix)
 
     return load
 
