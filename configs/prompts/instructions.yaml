@@ -1,5 +1,5 @@
 # Segment prompts for the VLM instruction generator and verifiers (build-data, generator: vlm).
-# Placeholders: {kind}, {segment_text}, {turns}, {check}. Images are attached in the order listed.
+# Placeholders: {kind}, {segment_text}, {turns}, {check}, {n_segments} (refine). Images are attached in the order listed.
 system: >-
   You write and check navigation instructions for a robot that moves through indoor scenes.
   Be concise, concrete and faithful to what the images show.
@@ -20,7 +20,9 @@ generate:
     the stopping location is unambiguous (room, nearby landmarks).
 refine: >-
   Combine these route segments, in order, into one fluent instruction. Remove repetition; keep
-  every turn, choice and the stopping description. Segments:
+  every turn, choice and the stopping description. Answer with exactly {n_segments} lines, one
+  rewritten sentence per segment in the same order, without numbering (each line is checked
+  against its segment again). Segments:
   {segment_text}
 revise: >-
   This instruction segment failed a check ({check}): "{segment_text}". Rewrite it so it is

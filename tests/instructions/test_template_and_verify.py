@@ -84,6 +84,41 @@ def test_failed_segment_is_revised_locally(ctx):
     assert res.passed and res.revisions >= 1 and res.failed_checks.get("motion", 0) >= 1
 
 
+class RefiningTemplate(TemplateGenerator):
+    """The tiny template generator with a refine step that breaks the first segment's motion."""
+
+    def refine(self, sentences):
+        return ["Turn around."] + [s.replace("Stop", "Then stop") for s in sentences[1:]]
+
+
+def test_refined_text_is_verified_again_and_not_kept_when_it_fails(ctx):
+    res = build_instruction(ctx, RefiningTemplate(seed=1), [ProgrammaticVerifier()], max_revisions=0)
+    assert not res.passed and res.failed_stage == "refine" and not res.refined
+    assert res.refine_failed_checks.get("motion", 0) >= 1
+    assert res.failed_checks == {}  # the generated text itself had passed
+    # with the local revision of §3.3 the broken refined segment is rewritten and re-verified
+    res = build_instruction(ctx, RefiningTemplate(seed=1), [ProgrammaticVerifier()], max_revisions=2)
+    assert res.passed and res.refined and res.revisions >= 1
+    assert "Turn around." not in res.sentences
+    assert not [f for f in verify_segments(ctx, res.sentences) if not f.passed]
+
+
+def test_unchanged_refinement_is_kept_without_reverifying(ctx):
+    class Same(TemplateGenerator):
+        def refine(self, sentences):
+            return list(sentences)
+
+    class Counting(ProgrammaticVerifier):
+        calls = 0
+
+        def verify(self, ctx, sentences):
+            Counting.calls += 1
+            return super().verify(ctx, sentences)
+
+    res = build_instruction(ctx, Same(seed=1), [Counting()], max_revisions=0)
+    assert res.passed and Counting.calls == 1
+
+
 def test_combine_removes_repetition():
     assert combine(["Walk forward.", "walk forward.", "", "Stop there."]) == "Walk forward. Stop there."
 

@@ -82,3 +82,57 @@ def test_rewrite_mode_regenerates_and_verifies(built, tmp_path):
     eps = load_episodes(tmp_path / "rw.json.gz")
     assert all(e.extra["original_instruction"] for e in eps)
     assert all(e.instruction_text for e in eps)
+
+
+class _BadRefine:
+    """Template generator + a refine whose first line says a turn the route never makes and a revise
+    that cannot fix it: every refined text fails re-verification."""
+
+    def __init__(self, seed):
+        from panovln_cli.instructions.template import TemplateGenerator
+
+        self.base = TemplateGenerator(seed)
+        self.name = "bad-refine"
+        self.generate = self.base.generate
+
+    def revise(self, ctx, index, sentences, reason, *, key=(), attempt=1):
+        return sentences[index]
+
+    def refine(self, sentences):
+        return ["Turn around and then turn around again."] + list(sentences[1:])
+
+
+def test_refined_text_failing_verification_is_discarded_and_counted(built, monkeypatch, tmp_path):
+    """Issue 16 item 14: build-data and rewrite keep only texts that passed the three checks after
+    the refinement; the rest are counted as ``refined_instruction`` rejections."""
+    import panovln_cli.routes.build as build_mod
+    import panovln_cli.routes.rewrite as rewrite_mod
+    from panovln_cli.instructions.semantics import Semantics
+    from panovln_cli.instructions.verify import ProgrammaticVerifier
+    from panovln_cli.routes.rewrite import rewrite_episodes
+    from panovln_cli.sim.base import make_simulator
+
+    cfg, out, report = built
+    assert report["rejected"].get("refined_instruction", 0) == 0  # the template generator never refines
+    assert report["refined_instruction_check_failures"] == {}
+
+    def gen(cfg_, sim, seed):
+        return _BadRefine(seed), [ProgrammaticVerifier()]
+
+    monkeypatch.setattr(rewrite_mod, "_generator", gen)
+    res = rewrite_episodes(cfg, out / "episodes/train/train.json.gz", out / "scenes", tmp_path / "rw.json.gz")
+    assert res["kept"] == 0 and res["rejected"]["refined_instruction"] >= 1
+    assert load_episodes(tmp_path / "rw.json.gz") == []
+
+    monkeypatch.setattr(build_mod, "_generator", gen)
+    ep = load_episodes(out / "episodes/train/train.json.gz")[0]
+    sim = make_simulator(cfg.sim, scenes_dir=str(out / "scenes"))
+    try:
+        sim.load_scene(ep.scene_id)
+        scene = build_mod.build_scene(sim, ep.scene_id, cfg, semantics=Semantics.for_scene(out / "scenes" / ep.scene_id),
+                                      seed=int(cfg.data.seed))
+    finally:
+        sim.close()
+    st = scene.stats
+    assert scene.episodes == [] and st["kept"] == 0
+    assert st["rejected"]["refined_instruction"] >= 1 and st["refined_instruction_check_failures"]["motion"] >= 1

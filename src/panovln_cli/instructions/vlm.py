@@ -167,13 +167,27 @@ class VlmGenerator:
         prompt = self.prompts["revise"].format(check=reason, segment_text=sentences[index])
         return _one_sentence(self.client.chat(self.prompts["system"], prompt, self._images(ctx, index, True)))
 
-    def refine(self, sentences: list[str]) -> str:
+    def refine(self, sentences: list[str]) -> list[str] | None:
+        """The verified segments rewritten as one fluent instruction, one line per segment (so the
+        pipeline can verify the refined text again, segment by segment); ``None`` when the answer does
+        not have one line per segment. Without a ``refine`` prompt the segments stay as they are."""
         if "refine" not in self.prompts:
-            from .template import combine
+            return list(sentences)
+        text = self.prompts["refine"].format(segment_text="\n".join(f"- {s}" for s in sentences),
+                                             n_segments=len(sentences))
+        answer = self.client.chat(self.prompts["system"], text, [], max_tokens=max(256, 64 * len(sentences)))
+        return refined_lines(answer, len(sentences))
 
-            return combine(sentences)
-        text = self.prompts["refine"].format(segment_text="\n".join(f"- {s}" for s in sentences if s))
-        return _one_sentence(self.client.chat(self.prompts["system"], text, []))
+
+_BULLET = re.compile(r"^\s*(?:[-*\u2022]|\d+[.)])\s*")
+
+
+def refined_lines(answer: str, n: int) -> list[str] | None:
+    """One sentence per non-empty line of ``answer`` (bullets and numbering dropped), or ``None``
+    when there are not exactly ``n`` of them."""
+    lines = [_one_sentence(_BULLET.sub("", ln)) for ln in answer.strip().strip("`").splitlines()]
+    lines = [ln for ln in lines if ln]
+    return lines if len(lines) == n else None
 
 
 _JSON = re.compile(r"\{.*\}", re.S)

@@ -18,7 +18,7 @@ import numpy as np
 from ..episodes import Episode, Goal
 from ..erp import heading_to_quat
 from ..instructions.context import RouteContext
-from ..instructions.pipeline import build_instruction
+from ..instructions.pipeline import STAGE_REFINE, build_instruction
 from ..instructions.segments import RouteTrace, split_route
 from ..instructions.semantics import Semantics
 from ..instructions.template import TemplateGenerator
@@ -83,6 +83,12 @@ def _generator(cfg: Any, sim: Any, seed: int):
     return TemplateGenerator(seed), [ProgrammaticVerifier()]
 
 
+def instruction_rejection(res: Any) -> str:
+    """The ``rejected`` key of a sample whose instruction failed: ``instruction`` (the generated
+    segments never passed) or ``refined_instruction`` (the refined text failed re-verification)."""
+    return "refined_instruction" if res.failed_stage == STAGE_REFINE else "instruction"
+
+
 def route_to_episode(route: Route, episode_id: str, text: str, sim: Any, extra: dict) -> dict:
     ep = Episode(episode_id=episode_id, scene_id=route.scene_id, start_position=route.start,
                  start_rotation=heading_to_quat(route.start_heading), goals=[Goal(route.goal, SUCCESS_RADIUS_M)],
@@ -115,6 +121,7 @@ def build_scene(sim: Any, scene_id: str, cfg: Any, *, semantics: Semantics | Non
     result = SceneResult(scene_id)
     gen, verifiers = _generator(cfg, sim, seed)
     instr_failures: Counter = Counter()
+    refine_failures: Counter = Counter()
     budget = d.routes_per_scene * d.max_candidates_per_route
     candidates = 0
     while len(kept) < d.routes_per_scene and candidates < budget:
@@ -149,12 +156,12 @@ def build_scene(sim: Any, scene_id: str, cfg: Any, *, semantics: Semantics | Non
         ctx = RouteContext(trace, split_route(trace, route.branching), areas, frame, sem)
         ep_id = f"{scene_id.replace('/', '_').rsplit('.', 1)[0]}_{len(kept):04d}"
         res = build_instruction(ctx, gen, verifiers, max_revisions=d.max_revisions, key=(ep_id,))
-        for k, v in res.failed_checks.items():
-            instr_failures[k] += v
+        instr_failures.update(res.failed_checks)
+        refine_failures.update(res.refine_failed_checks)
         if not res.passed:
-            rejected["instruction"] += 1
+            rejected[instruction_rejection(res)] += 1
             continue
-        text = gen.refine(res.sentences) if hasattr(gen, "refine") else res.text
+        text = res.text  # verified (a refined text only once it passed the three checks again)
         extra = {"branching_points": len(route.branching), "route_kind": route.kind,
                  "area_sequence": [int(a) for a in route.area_sequence], "revisions": res.revisions,
                  "segments": [s.kind for s in ctx.segments]}
@@ -172,6 +179,7 @@ def build_scene(sim: Any, scene_id: str, cfg: Any, *, semantics: Semantics | Non
     stats.update({
         "candidates": candidates, "kept": len(kept), "rejected": dict(rejected),
         "instruction_check_failures": dict(instr_failures),
+        "refined_instruction_check_failures": dict(refine_failures),
         "branching_points": [len(r.branching) for r in kept],
         "route_length_m": [round(r.length_m, 3) for r in kept],
         "baseline_branching_points": [b for b, _ in baseline],

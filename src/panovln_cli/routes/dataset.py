@@ -179,9 +179,11 @@ def report_from(docs: list[dict]) -> dict:
     st = [d["stats"] for d in docs]
     rejected: Counter = Counter()
     instr: Counter = Counter()
+    refine: Counter = Counter()
     for s in st:
         rejected.update(s.get("rejected", {}))
         instr.update(s.get("instruction_check_failures", {}))
+        refine.update(s.get("refined_instruction_check_failures", {}))
     bps = [b for s in st for b in s["branching_points"]]
     lens = [x for s in st for x in s["route_length_m"]]
     bbps = [b for s in st for b in s["baseline_branching_points"]]
@@ -191,6 +193,7 @@ def report_from(docs: list[dict]) -> dict:
     return {
         "scenes": len(docs), "candidates": sum(s["candidates"] for s in st), "kept": sum(s["kept"] for s in st),
         "rejected": dict(rejected), "instruction_check_failures": dict(instr),
+        "refined_instruction_check_failures": dict(refine),
         "samples": sum(s["samples"] for s in st),
         "branching_points_per_route": round(float(np.mean(bps)), 3) if bps else 0.0,
         "branching_per_10m": ours, "baseline_branching_per_10m": base,

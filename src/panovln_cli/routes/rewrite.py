@@ -2,7 +2,9 @@
 
 This is the paper's "ScaleVLN-rewrite" comparison: the original routes are kept, the
 instructions come from our pipeline (segments → generator → three verifications → local
-revision); episodes whose instruction cannot be verified are dropped and counted.
+revision → refinement → the same verifications again); episodes whose instruction cannot be
+verified are dropped and counted (``instruction``, or ``refined_instruction`` when the refined
+text failed).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from ..instructions.segments import RouteTrace, split_route
 from ..instructions.semantics import Semantics
 from .areas import segment_areas
 from .branching import GridFrame
-from .build import _generator
+from .build import _generator, instruction_rejection
 from .expert import expert_actions
 from .sampler import Route, annotate_branching
 from .verify import replay_reaches_goal
@@ -62,10 +64,10 @@ def rewrite_episodes(cfg: Any, episodes_path: str | Path, scenes_dir: str | Path
                 res = build_instruction(ctx, gen, verifiers, max_revisions=cfg.data.max_revisions,
                                         key=(ep.episode_id,))
                 if not res.passed:
-                    counts["instruction"] += 1
+                    counts[instruction_rejection(res)] += 1
                     continue
                 ep.extra = {**ep.extra, "original_instruction": ep.instruction_text, "revisions": res.revisions}
-                ep.instruction_text = gen.refine(res.sentences) if hasattr(gen, "refine") else res.text
+                ep.instruction_text = res.text  # verified, a refined text included
                 ep.instruction_tokens = None
                 kept.append(ep)
                 if progress:
