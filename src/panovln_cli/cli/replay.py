@@ -13,6 +13,7 @@ EXAMPLES = """
 \b
 Examples:
   panovln replay runs/eval --episode 12 [--video]        map + strip + case figure (+ mp4)
+  panovln replay runs/eval --episode 12 --rerun ep12.rrd  + a Rerun recording (pip install "panovln[rerun]")
   panovln replay runs/eval --html [--episodes failures]  RUN/report/index.html (offline HTML report)
   panovln replay --trial trials/hallway_01.jsonl         robot trial timeline + odometry
   panovln replay --plot uncertainty runs/eval            uncertainty.png + .csv
@@ -45,6 +46,14 @@ def _csv_ints(value: str | None) -> list[int] | None:
     help="episodes the --html report renders (default 20; the table lists all)",
 )
 @click.option("--video", is_flag=True, default=False, help="also write video.mp4 (one frame per position)")
+@click.option(
+    "--rerun",
+    "rerun",
+    default=None,
+    type=click.Path(dir_okay=False),
+    metavar="FILE.rrd",
+    help="--episode: also write a Rerun recording (frames, depth, map, plans per step; the rerun extra)",
+)
 @click.option(
     "--steps", default=None, metavar="I,J,…", help="positions to mark instead of evenly spread calls"
 )
@@ -99,6 +108,7 @@ def replay(
     html: bool,
     episodes: str | None,
     video: bool,
+    rerun: str | None,
     steps: str | None,
     markers: int | None,
     scenes_dir: str | None,
@@ -133,6 +143,12 @@ def replay(
             + (f" (got {', '.join(modes)})" if modes else ""),
             where="panovln replay",
             fix="see 'panovln replay --help' for examples",
+        )
+    if rerun is not None and (episode is None or attention):
+        raise ConfigError(
+            "--rerun records one replayed episode",
+            where="--rerun",
+            fix="use it with RUN --episode ID (robot trials: panovln serve-robot --sim/--go2 … --rerun FILE.rrd)",
         )
     loaded = load(config, overrides)
     rc = loaded.config.replay
@@ -207,15 +223,16 @@ def replay(
     from ..replay.episode import replay_episode
 
     with_video = video or rc.video
+    phases = int(with_video) + int(rerun is not None)  # each renders one frame per position
     bar = None
-    if with_video:
+    if phases:
         from ..console import progress
 
-        bar = progress("video frames", None)
+        bar = progress("video frames" if phases == 1 and with_video else "frames", None)
         update = bar.__enter__()
 
         def cb(done: int, total: int, info: str) -> None:
-            update(1, info=info, total=total)
+            update(1, info=info, total=total * phases)
 
     try:
         res = replay_episode(
@@ -227,18 +244,20 @@ def replay(
             markers=markers,
             steps=_csv_ints(steps),
             replay_cfg=rc,
-            progress=cb if with_video else None,
+            progress=cb if phases else None,
+            rerun=rerun,
         )
     finally:
         if bar is not None:
             bar.__exit__(None, None, None)
-    for key in ("topdown", "strip", "case", "video"):
+    for key in ("topdown", "strip", "case", "video", "rerun"):
         if key in res:
             plain(str(res[key]), err=False)
     t = res["timing"]
     plain(
         f"replayed episode {res['episode_id']}: markers at {res['markers']}"
         + (f", {res['frames']} frames in {t['video_s']:.1f} s" if "video" in res else "")
+        + (f", Rerun recording of {res['rerun_steps']} steps in {t['rerun_s']:.1f} s" if "rerun" in res else "")
     )
 
 

@@ -69,15 +69,18 @@ def _ask_operator(res):
               help="client: request the next plan while the current prefix still executes [sync]")
 @click.option("--camera", default=None, metavar="SRC", help="--go2: device index, video file or RTSP URL")
 @click.option("--iface", default=None, metavar="NAME", help="--go2: network interface of the DDS link")
+@click.option("--rerun", "rerun", default=None, type=click.Path(dir_okay=False), metavar="FILE.rrd",
+              help="--go2/--sim: record the trial live for the Rerun viewer (pip install \"panovln[rerun]\")")
 @config_options()
 def serve_robot(mode, policy, checkpoint, host, port, server_url, instruction, setting, episode, success, ne,
-                asynchronous, camera, iface, config, overrides, out) -> None:
+                asynchronous, camera, iface, rerun, config, overrides, out) -> None:
     """Serve the policy (--server), or run one trial on a Go2 (--go2) or a simulated robot (--sim).
 
     \b
       panovln serve-robot --server --checkpoint DIR [--host 127.0.0.1] [--port 8765]
       panovln serve-robot --go2 --server-url http://GPU:8765 --instruction "…" --setting Hallway --out DIR
       panovln serve-robot --sim --episode 3 --server-url http://127.0.0.1:8765 [--async] --out DIR
+      panovln serve-robot --sim --episode 3 … --rerun DIR/trial.rrd    (a live Rerun recording)
 
     Each trial writes DIR/TRIAL.jsonl; 'panovln metrics --realworld DIR/TRIAL.jsonl' reads it.
     """
@@ -87,6 +90,8 @@ def serve_robot(mode, policy, checkpoint, host, port, server_url, instruction, s
         raise click.UsageError("--go2 needs --instruction \"…\"")
     if mode == "sim" and not episode:
         raise click.UsageError("--sim needs --episode ID (an episode of the configured benchmark)")
+    if mode == "server" and rerun:
+        raise click.UsageError("--rerun records a trial: use it with --go2 or --sim")
     extra = mode_overrides(policy=policy, checkpoint=checkpoint, host=host, port=port, server_url=server_url,
                            setting=setting, asynchronous=asynchronous, camera=camera, iface=iface)
     sim_like = mode == "sim" or episode is not None
@@ -120,19 +125,26 @@ def serve_robot(mode, policy, checkpoint, host, port, server_url, instruction, s
     from ..robot.launch import check_out_dir, run_go2_trial, run_sim_trial
     from ..runs import prepare_run_dir
 
+    if rerun:
+        from ..replay.rerun_log import import_rerun
+
+        import_rerun("--rerun trial recordings")  # before the run directory is made
+
     out_dir = check_out_dir(out or _default_out(mode))
     prepare_run_dir(out_dir, loaded, command=command_line())
     if mode == "sim":
         res = run_sim_trial(cfg, episode, out_dir, instruction=instruction, setting=setting,
-                            server_url=server_url, token=_token(cfg), success=success, ne=ne)
+                            server_url=server_url, token=_token(cfg), success=success, ne=ne, rerun=rerun)
     else:
         res = run_go2_trial(cfg, instruction, out_dir, setting=setting, server_url=server_url, token=_token(cfg),
-                            success=success, ne=ne, ask=_ask_operator)
+                            success=success, ne=ne, ask=_ask_operator, rerun=rerun)
     ne_txt = f"{res.ne:.2f} m" if res.ne is not None else "?"
     aborted = res.reason == "abort"  # the error below carries the detail: say it once
     plain(f"trial ended: {res.reason}; {res.calls} calls, {res.steps} actions, {res.elapsed_s:.1f} s; "
           f"success={res.success} NE={ne_txt}" + (f"\n  detail: {res.detail}" if res.detail and not aborted else ""))
     plain(f"trial log: {res.log_path}")
+    if rerun:
+        plain(f"Rerun recording: {rerun}")
     if res.reason == "abort":
         from ..errors import RobotError, ServerError
 

@@ -99,10 +99,13 @@ def replay_episode(
     replay_cfg: Any = None,
     progress: Progress | None = None,
     case: bool = True,
+    rerun: str | Path | None = None,
 ) -> dict:
     """Write ``topdown.png``, ``strip.png``, ``case.png`` (and ``video.mp4``) for one episode.
 
     ``case=False`` skips the case figure (the HTML report shows the map and the strip instead).
+    ``rerun``: also write that Rerun recording (:mod:`.rerun_log`; the optional ``rerun-sdk``),
+    one entry per position with the panorama re-rendered at ``erp_height`` and its depth.
 
     Returns a dict of written paths plus ``"timing"`` (seconds per phase) and ``"frames"``.
     """
@@ -110,6 +113,10 @@ def replay_episode(
     from . import strip, topdown
     from . import video as video_mod
 
+    if rerun is not None:
+        from .rerun_log import import_rerun
+
+        import_rerun()  # a missing extra fails before any rendering
     run = run if isinstance(run, RunDir) else RunDir(run)
     rec = run.episode(episode_id)
     rc = replay_cfg or _run_replay_cfg(run) or ReplayConfig()
@@ -214,6 +221,15 @@ def replay_episode(
             result["video"] = v["path"]
             result["frames"] = v["frames"]
             result["frame_size"] = v["size"]
+        if rerun is not None:
+            from .rerun_log import record_episode
+
+            t4 = time.perf_counter()
+            rr_res = record_episode(rerun, rec, sim, states, tdmap, goal=goal, success_radius=success_r,
+                                    erp_height=h_still, progress=progress)
+            timing["rerun_s"] = time.perf_counter() - t4
+            result["rerun"] = rr_res["path"]
+            result["rerun_steps"] = rr_res["steps"]
         result["timing"] = timing
         return result
     finally:

@@ -7,6 +7,10 @@
 * sim: a :class:`~.sim_robot.SimRobot` on the episode's scene; success / NE come from the
   simulator unless the operator's values are given.
 * go2: the Unitree Go2 with the panoramic camera.
+
+Both trial modes take ``rerun=FILE.rrd``: the trial is recorded live for the Rerun viewer
+(:mod:`.trial_rerun`; the optional ``rerun-sdk``) — on the scene's top-down map for ``sim``, in
+the odometry plane for ``go2``.
 """
 
 from __future__ import annotations
@@ -38,9 +42,8 @@ def find_episode(cfg: Any, episode_id: str) -> tuple[Any, str | None]:
 def build_server_policy(cfg: Any, episode_id: str | None = None) -> tuple[Any, str]:
     """The policy to serve and its model id."""
     from ..evaluation.evaluate import build_policy, build_simulator
-    from .tracked_policy import SimTrackedPolicy
-
     from .service import default_model_id
+    from .tracked_policy import SimTrackedPolicy
 
     policy = build_policy(cfg)
     if getattr(policy, "needs_depth", False):
@@ -87,24 +90,63 @@ def check_out_dir(out: str | Path) -> Path:
     return out
 
 
+def _recorded_trial(recording: Any, robot: Any, cfg: Any, instruction: str, out: str | Path, *,
+                    server_url: str | None, token: str | None, **kw: Any) -> TrialResult:
+    """``run_trial`` with the robot and its plan client wrapped for a live Rerun recording."""
+    from .plan_client import PlanClient
+
+    rc = cfg.robot
+    client = PlanClient(server_url or rc.server_url, timeout_s=rc.request_timeout_s, token=token,
+                        delay_s=rc.sim_network_delay_s if getattr(robot, "simulated", False) else 0.0)
+    try:
+        rec_robot, rec_client = recording.wrap(robot, client)
+        res = run_trial(rec_robot, cfg, instruction, out, server_url=server_url, token=token, client=rec_client,
+                        **kw)
+    finally:
+        client.close()
+    recording.end(res)
+    return res
+
+
+def _check_rerun(rerun: str | Path | None) -> None:
+    if rerun is not None:
+        from ..replay.rerun_log import import_rerun
+
+        import_rerun("--rerun trial recordings")  # a missing extra fails before the robot moves
+
+
 def run_sim_trial(cfg: Any, episode_id: str, out: str | Path, *, instruction: str | None = None,
                   setting: str | None = None, asynchronous: bool | None = None, server_url: str | None = None,
-                  token: str | None = None, success: bool | None = None, ne: float | None = None) -> TrialResult:
+                  token: str | None = None, success: bool | None = None, ne: float | None = None,
+                  rerun: str | Path | None = None) -> TrialResult:
     from ..evaluation.evaluate import build_simulator
     from .sim_robot import SimRobot
 
+    _check_rerun(rerun)
     episode, scenes_dir = find_episode(cfg, episode_id)
     sim = build_simulator(cfg, scenes_dir)
     robot = SimRobot(sim, cfg, episode)
+    recording = None
     try:
+        instruction = instruction or episode.instruction_text
         fields = {"episode_id": str(episode.episode_id), "scene_id": episode.scene_id,
                   "goal": [float(v) for v in episode.goal_position],
                   "geodesic_distance": float(episode.geodesic_distance or 0.0)}
-        return run_trial(robot, cfg, instruction or episode.instruction_text, out,
-                         setting=setting or cfg.robot.setting or "Simulated", asynchronous=asynchronous,
-                         judge=_judge(success, ne, lambda r: robot.outcome(r.stop_called)), server_url=server_url,
-                         token=token, start_fields=fields, name=TRIAL_FILE)
+        kw = {"setting": setting or cfg.robot.setting or "Simulated", "asynchronous": asynchronous,
+              "judge": _judge(success, ne, lambda r: robot.outcome(r.stop_called)), "server_url": server_url,
+              "token": token, "start_fields": fields, "name": TRIAL_FILE}
+        if rerun is None:
+            return run_trial(robot, cfg, instruction, out, **kw)
+        from .trial_rerun import open_trial_recording
+
+        recording = open_trial_recording(rerun, instruction=instruction, tdmap=sim.topdown_map(),
+                                         reference=list(episode.reference_locations), goal=episode.goal_position,
+                                         success_radius=float(cfg.eval.success_distance_m),
+                                         name=f"sim trial · episode {episode.episode_id}")
+        return _recorded_trial(recording, robot, cfg, instruction, out, **kw)
     finally:
+        if recording is not None:
+            recording.recorder.close()  # no-op after a normal end
         robot.close()
         sim.close()
 
@@ -112,14 +154,24 @@ def run_sim_trial(cfg: Any, episode_id: str, out: str | Path, *, instruction: st
 def run_go2_trial(cfg: Any, instruction: str, out: str | Path, *, setting: str | None = None,
                   asynchronous: bool | None = None, server_url: str | None = None, token: str | None = None,
                   success: bool | None = None, ne: float | None = None,
-                  ask: Callable[[TrialResult], tuple] | None = None) -> TrialResult:
+                  ask: Callable[[TrialResult], tuple] | None = None, rerun: str | Path | None = None) -> TrialResult:
     from .go2 import Go2Robot
 
+    _check_rerun(rerun)
     robot = Go2Robot(cfg)
+    recording = None
     try:
-        return run_trial(robot, cfg, instruction, out, setting=setting, asynchronous=asynchronous,
-                         judge=_judge(success, ne, ask if (success is None or ne is None) else None),
-                         server_url=server_url, token=token, name=TRIAL_FILE,
-                         start_fields={"odometry_frame": "go2 odom: x forward, y left, z up (at power-on)"})
+        kw = {"setting": setting, "asynchronous": asynchronous,
+              "judge": _judge(success, ne, ask if (success is None or ne is None) else None),
+              "server_url": server_url, "token": token, "name": TRIAL_FILE,
+              "start_fields": {"odometry_frame": "go2 odom: x forward, y left, z up (at power-on)"}}
+        if rerun is None:
+            return run_trial(robot, cfg, instruction, out, **kw)
+        from .trial_rerun import open_trial_recording
+
+        recording = open_trial_recording(rerun, instruction=instruction, up="z", name="go2 trial")
+        return _recorded_trial(recording, robot, cfg, instruction, out, **kw)
     finally:
+        if recording is not None:
+            recording.recorder.close()
         robot.close()
