@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
 import pytest
 from robot_helpers import FakeRobot, LiveServer, ScriptedPolicy
 
@@ -137,3 +138,34 @@ def test_serve_robot_sim_rerun_writes_a_loadable_recording(tmp_path, run_cli):
     for row in ents["map/agent"].values["positions"]:
         c, r = row[0]
         assert 0 <= c < cols and 0 <= r < rows
+
+
+def test_go2_trial_rerun_records_odometry_plane(fake_sdk, monkeypatch, tmp_path):
+    """``run_go2_trial(rerun=…)`` with the real Go2Robot over the SDK fake: poses in the z-up odometry plane."""
+    from robot_helpers import erp
+
+    from panovln_cli.robot import go2
+    from panovln_cli.robot.launch import run_go2_trial
+
+    for name in ("ChannelFactoryInitialize", "ChannelSubscriber", "SportClient", "SportModeState_"):
+        monkeypatch.setattr(go2, name, None)  # load the fake through the real import paths
+
+    class Cam:
+        def read(self):
+            return erp(16)
+
+        def close(self):
+            pass
+
+    real = go2.Go2Robot
+    monkeypatch.setattr(go2, "Go2Robot", lambda cfg: real(cfg, camera=Cam()))
+    cfg = load_config(None, []).config
+    with LiveServer(create_app(ScriptedPolicy([[F, L, F, S] + [S] * 14], 0.99), cfg)) as srv:
+        res = run_go2_trial(cfg, "go to the door", tmp_path, server_url=srv.url, success=True, ne=0.5,
+                            rerun=tmp_path / "go2.rrd")
+    assert res.reason == "stop" and res.steps == 3
+    ents, ev = _check_against_log(tmp_path / "go2.rrd", tmp_path / "TRIAL.jsonl")
+    poses = [e["position"] for e in ev if e["event"] == "pose"]
+    got = np.array([row[0] for row in ents["map/agent"].values["positions"]])
+    assert got == pytest.approx(np.array([[p[0], p[1]] for p in poses]), abs=1e-5)  # (x, y): z is up on the Go2
+    assert "map/walkable" not in ents and ents["instruction"].static
