@@ -159,3 +159,33 @@ def test_benchmark_paths(tmp_path):
     _write(tmp_path / "syn" / "episodes" / "train" / "train.json.gz", {"episodes": []})
     bp = benchmark_paths(syn, "train")
     assert bp.scenes_dir == tmp_path / "syn" / "scenes" and bp.gt is None
+
+
+def test_bench_languages_filters_rxr_episodes(tmp_path):
+    """``bench.languages`` (issue 16 item 16): RxR-CE episodes of the listed languages, default all;
+    an unknown language is a config error naming the field and the allowed values."""
+    from panovln_cli.config import load_config
+    from panovln_cli.config.sections.bench import RXR_LANGUAGES
+    from panovln_cli.episodes import RXR_DIR
+    from panovln_cli.errors import ConfigError
+    from panovln_cli.evaluation.evaluate import load_benchmark
+
+    assert RXR_LANGUAGES == ("en-IN", "en-US", "hi-IN", "te-IN")
+    langs = ["en-US", "hi-IN", "en-IN", "te-IN", "en-US"]
+    raws = [_raw(f"rx-{i}", instruction={"instruction_text": f"go {i}", "language": lang})
+            for i, lang in enumerate(langs)]
+    _write(tmp_path / RXR_DIR / "val_unseen" / "val_unseen_guide.json.gz", {"episodes": raws})
+    base = ["bench.name=rxr", f"bench.data_dir={tmp_path}", "bench.split=val_unseen"]
+    every, _ = load_benchmark(load_config("base/cpu", base).config)
+    assert [e.language for e in every] == langs  # default: all languages
+    some, _ = load_benchmark(load_config("base/cpu", base + ["bench.languages=[en-US,en-IN]"]).config)
+    assert [e.episode_id for e in some] == ["rx-0", "rx-2", "rx-4"]
+    first, _ = load_benchmark(load_config("base/cpu", base + ["bench.languages=[en-US]", "bench.episodes=1"]).config)
+    assert [e.episode_id for e in first] == ["rx-0"]
+    with pytest.raises(ConfigError, match=r"bench\.languages.*en-IN, en-US, hi-IN, te-IN"):
+        load_config("base/cpu", base + ["bench.languages=[en-GB]"])
+    with pytest.raises(ConfigError, match=r"bench\.languages"):
+        load_config("base/cpu", base + ["bench.languages=[]"])
+    _write(tmp_path / RXR_DIR / "val_seen" / "val_seen_guide.json.gz", {"episodes": raws[:1]})
+    with pytest.raises(DataError, match="en-US"):
+        load_benchmark(load_config("base/cpu", base + ["bench.split=val_seen", "bench.languages=[te-IN]"]).config)

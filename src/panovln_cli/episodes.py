@@ -83,6 +83,8 @@ def check_benchmark_scenes(cfg: Any) -> None:
 
     paths = benchmark_paths(bench, bench.split)  # a missing episode file says where to get it
     episodes = load_episodes(paths.episodes, gt_path=None)
+    if bench.name == "rxr":
+        episodes = filter_languages(episodes, getattr(bench, "languages", None), where=str(paths.episodes))
     scenes = str(paths.scenes_dir)
     wanted = sorted({str(ep.scene_id) for ep in episodes[: bench.episodes or None]})
     missing = [resolve_scene_path(s, scenes) for s in wanted if not os.path.isfile(resolve_scene_path(s, scenes))]
@@ -91,6 +93,21 @@ def check_benchmark_scenes(cfg: Any) -> None:
                         f"e.g. {missing[0]}", where=scenes,
                         fix=f"{MP3D_SOURCE}; put the scans under {scenes}/mp3d/ (so that {missing[0]} exists) "
                             "or pass --scenes-dir DIR (bench.scenes_dir) pointing at the directory that holds mp3d/")
+
+
+def filter_languages(episodes: list, languages: Sequence[str] | None, *, where: str = "") -> list:
+    """RxR-CE episodes whose ``language`` is in ``languages`` (``bench.languages``; None = all).
+    A split with none left is a :class:`DataError` naming the languages it has."""
+    if languages is None:
+        return list(episodes)
+    keep = set(languages)
+    out = [e for e in episodes if e.language in keep]
+    if episodes and not out:
+        have = sorted({str(e.language) for e in episodes})
+        raise DataError(f"no episode has a language in bench.languages {list(languages)}; this split has "
+                        f"{', '.join(have)}", where=where or "bench.languages",
+                        fix="set bench.languages to some of those, or null for all")
+    return out
 
 
 def gt_path_for(path: str | os.PathLike) -> Path:

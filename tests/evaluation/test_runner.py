@@ -147,3 +147,24 @@ def test_a_policy_that_needs_depth_gets_the_current_range_panorama():
     assert pol.seen[1][1] == pytest.approx(2.0 + rec["positions"][6][0])
     other = LookingPolicy()
     EpisodeRunner(PlaneSim(), other, CGE(), c).run(make_episode(3))  # RGB policies: no depth
+
+
+def test_panoramas_are_rendered_at_the_size_the_policy_declares():
+    """Issue 16 item 16: a policy with a geometry encoder declares ``render_size`` (PanoVGGT 1036x518)
+    and the runner renders there instead of at sim.erp_height (which the encoder would see upsampled);
+    a smaller declared size never lowers sim.erp_height."""
+    class EncoderPolicy(LookingPolicy):
+        render_size = (36, 18)
+
+    c = cfg("sim.erp_height=8")
+    pol = EncoderPolicy()
+    runner = EpisodeRunner(PlaneSim(), pol, CGE(), c)
+    assert runner.erp_height == 18
+    runner.run(make_episode(3))
+    assert pol.seen and all(shape == (18, 36, 3) for shape, _ in pol.seen)
+    small = EncoderPolicy()
+    small.render_size = (8, 4)
+    assert EpisodeRunner(PlaneSim(), small, CGE(), c).erp_height == 8
+    plain = LookingPolicy()  # declares nothing: sim.erp_height
+    EpisodeRunner(PlaneSim(), plain, CGE(), c).run(make_episode(3))
+    assert all(shape == (8, 16, 3) for shape, _ in plain.seen)

@@ -219,3 +219,45 @@ def test_memoised_prompt_tokens_equal_a_fresh_tokenisation():
     assert pin.prompt_tokens(bb, "walk to the door", 2, 18, False, counts)[1][0].tolist() == fresh[0].tolist()
     other = pin.prompt_tokens(bb, "walk to the window", 2, 18, False, counts)
     assert other[0] != text
+
+
+def test_current_render_size_follows_the_geometry_encoder():
+    """Issue 16 item 16 (Appendix A: geometry-encoder input 1036x518, current ERP 960x480): with an
+    RGB encoder on, the current panorama is rendered at the encoder's size and the VLM image is
+    downsized from it; the encoder takes the render as is (no 960x480 -> 1036x518 upsampling)."""
+    from panovln_cli.config import load_config
+    from panovln_cli.config.sections.policy import CURRENT_ERP_SIZE, GEOMETRY_INPUT_SIZE
+
+    assert (GEOMETRY_INPUT_SIZE, CURRENT_ERP_SIZE) == ((1036, 518), (960, 480))
+    paper = load_config("base/default").config
+    pc = paper.policy
+    assert I.current_render_size(pc) == (1036, 518)
+    assert I.render_height(paper.sim.erp_height, I.current_render_size(pc)) == 518
+    off = pc.model_copy(update={"geometry": pc.geometry.model_copy(update={"encoder": "none"})})
+    depth = pc.model_copy(update={"geometry": pc.geometry.model_copy(update={"encoder": "depth"})})
+    persp = pc.model_copy(update={"observation": "perspective"})
+    assert I.current_render_size(off) is I.current_render_size(depth) is I.current_render_size(persp) is None
+    assert I.render_height(480, None) == 480
+    da2 = pc.model_copy(update={"geometry": pc.geometry.model_copy(update={"encoder": "da2"})})
+    assert I.current_render_size(da2) == I.geometry_input_size(da2.geometry) == (1092, 546)
+    dap = pc.model_copy(update={"geometry": pc.geometry.model_copy(update={"encoder": "dap",
+                                                                           "input_size": (1030, 515)})})
+    assert I.geometry_input_size(dap.geometry) == (1024, 512)
+    cpu = load_config("base/cpu").config  # tiny encoder 252x126 below the 256x128 current ERP: unchanged
+    assert I.current_render_size(cpu.policy) == (256, 128)
+    assert I.render_height(cpu.sim.erp_height, I.current_render_size(cpu.policy)) == cpu.sim.erp_height == 240
+    # a render at the encoder's size goes to the encoder untouched; the VLM image is downsized from it
+    render = _erp(1036, 518, 3)
+    assert np.array_equal(I.geometry_image(render, pc.geometry), render)
+    assert I.prepare_image(render, pc, current=True).shape == (374, 960, 3)
+    assert I.geometry_image(_erp(960, 480, 3), pc.geometry).shape == (518, 1036, 3)
+
+
+def test_da2_is_fed_within_its_inference_pixel_range():
+    for size in ((1036, 518), (960, 480), (1092, 546), (2048, 1024), (1120, 560), (252, 126)):
+        w, h = I.da2_input_size(size)
+        assert I.DA2_MIN_PIXELS <= w * h <= I.DA2_MAX_PIXELS and w == 2 * h and h % 14 == 0, size
+    assert I.da2_input_size((1036, 518)) == (1092, 546)  # DA-2's own sphere size
+    from panovln_cli.policy.geometry import DA2_CONFIG
+
+    assert DA2_CONFIG["inference"] == {"min_pixels": I.DA2_MIN_PIXELS, "max_pixels": I.DA2_MAX_PIXELS}

@@ -159,3 +159,29 @@ def test_depth_encoder_caches_16bit_range_frames_for_the_current_state(tmp_path)
     assert d.dtype == np.float32 and d.shape == (16, 32)
     assert d[5, 5] == pytest.approx(1.5, abs=1e-3)  # x = 0.5 m at state 3, stored in millimetres
     assert d.max() == pytest.approx(20.0, abs=1e-3)  # the inf ray is clamped to DEPTH_MAX_M
+
+
+def test_training_frames_follow_the_policy_render_size(tmp_path):
+    """Issue 16 item 16: training renders as evaluation does -- with the geometry encoder on, the
+    current frame is stored at the encoder's size (1036x518) from a render at that height, so the
+    encoder never sees an upsampled 960x480 frame; history frames come from the same render height."""
+    from panovln_cli.training.samples import erp_render_height, frame_sizes
+
+    paper = load_config("base/default").config
+    assert frame_sizes(paper) == ((1036, 518), (448, 224)) and erp_render_height(paper) == 518
+    off = load_config("base/default", ["policy.geometry.encoder=none"]).config
+    assert frame_sizes(off) == ((960, 480), (448, 224)) and erp_render_height(off) == 480
+    cpu = load_config("base/cpu").config  # tiny presets: unchanged
+    assert frame_sizes(cpu) == ((256, 128), (128, 64)) and erp_render_height(cpu) == 240
+
+    heights = []
+
+    class Sim(FakeSim):
+        def render_erp(self, height=None, *, depth=False, state=None):
+            heights.append(height)
+            return super().render_erp(height, depth=depth, state=state)
+
+    cache = FrameCache(tmp_path, paper.sim, erp_height=erp_render_height(paper))
+    img = cache.render(Sim(), np.zeros(3), 0.0, (1036, 518), "erp")
+    assert heights == [518] and img.shape == (518, 1036, 3)
+    assert FrameCache(tmp_path, paper.sim).erp_height == paper.sim.erp_height

@@ -65,7 +65,7 @@ def load_benchmark(cfg: Any, progress: Progress | None = None, *, build: bool = 
     The synthetic benchmark is built first when missing; with ``build=False`` (ranks other than 0
     of a distributed run) this waits for rank 0 to finish building it instead.
     """
-    from ..episodes import benchmark_paths, dataset_paths, load_episodes
+    from ..episodes import benchmark_paths, dataset_paths, filter_languages, load_episodes
 
     if cfg.bench.dataset:
         paths = dataset_paths(cfg.bench.dataset, cfg.bench.split)
@@ -85,6 +85,8 @@ def load_benchmark(cfg: Any, progress: Progress | None = None, *, build: bool = 
     if not cfg.bench.dataset:
         paths = benchmark_paths(cfg.bench, cfg.bench.split)  # DataError with where to get it if missing
     episodes = list(load_episodes(paths.episodes, gt_path=paths.gt if paths.gt is not None else "auto"))
+    if cfg.bench.name == "rxr" and not cfg.bench.dataset:
+        episodes = filter_languages(episodes, cfg.bench.languages, where=str(paths.episodes))
     if cfg.bench.episodes is not None:
         episodes = episodes[: cfg.bench.episodes]
     if not episodes:
@@ -121,9 +123,16 @@ def build_policy(cfg: Any) -> Any:
 
 def build_runner(cfg: Any, scenes_dir: str | None) -> Any:
     from ..cge import make_strategy
+    from ..policy.base import policy_render_height
     from .runner import EpisodeRunner
 
-    return EpisodeRunner(build_simulator(cfg, scenes_dir), build_policy(cfg), make_strategy(cfg.cge), cfg)
+    policy = build_policy(cfg)
+    # the simulator renders at the size the policy declares (its geometry encoder's input, 1036x518),
+    # so a habitat ERP sensor is configured at that resolution rather than resized up to it
+    height = policy_render_height(policy, cfg.sim.erp_height)
+    if height != cfg.sim.erp_height:
+        cfg = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"erp_height": height})})
+    return EpisodeRunner(build_simulator(cfg, scenes_dir), policy, make_strategy(cfg.cge), cfg)
 
 
 # ---- run directory ------------------------------------------------------------------------------

@@ -19,7 +19,7 @@ import numpy as np
 from ..cge import ExecutionStrategy, truncate_at_stop
 from ..metrics.nav import episode_metrics
 from ..policy.actions import STOP
-from ..policy.base import Policy, PolicyInput
+from ..policy.base import Policy, PolicyInput, policy_render_height
 from .records import make_record
 
 EMPTY_FRAME = np.zeros((0, 0, 3), dtype=np.uint8)  # observation of policies that do not look
@@ -93,6 +93,9 @@ class EpisodeRunner:
         self.cfg = cfg
         self.max_steps = int(cfg.eval.max_steps)
         self.on_demand = bool(cfg.eval.render_on_demand)
+        # panoramas at sim.erp_height, or at the size the policy declares (its geometry encoder's
+        # input, 1036x518); the policy downsizes its VLM images from the same render
+        self.erp_height = policy_render_height(policy, cfg.sim.erp_height)
         self.render_s = 0.0
         self._bound: EpisodeState | None = None  # the episode the simulator is set up for
 
@@ -104,7 +107,7 @@ class EpisodeRunner:
             obs = self.sim.render_perspective(pc.perspective_hfov_deg, sc.perspective_width, sc.perspective_height,
                                               depth=False, state=state)
         else:
-            obs = self.sim.render_erp(sc.erp_height, depth=False, state=state)
+            obs = self.sim.render_erp(self.erp_height, depth=False, state=state)
         self.render_s += time.perf_counter() - t0
         return obs.rgb
 

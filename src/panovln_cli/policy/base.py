@@ -98,6 +98,8 @@ class Policy(Protocol):
     name: str
     horizon: int
     needs_observation: bool  # False for reference policies that only look at the simulator state
+    # optional: ``render_size`` (W, H) | None -- the size a policy wants its panoramas rendered at
+    # (PanoVLNPolicy with a geometry encoder: the encoder's input size); see ``policy_render_height``
 
     def reset(self, episode: Any = None, sim: Any = None) -> None:
         """Start a new episode (clears history caches); ``sim`` is given to reference policies."""
@@ -134,3 +136,12 @@ def one_hot_plan(ids: Sequence[int], confidence: float = 1.0) -> Plan:
     q = np.full((h, len(ACTIONS)), rest)
     q[np.arange(h), list(ids)] = confidence
     return Plan([ACTIONS[i] for i in ids], q)
+
+
+def policy_render_height(policy: Any, sim_height: int) -> int:
+    """ERP height to render a policy's observations at: ``sim_height`` (``sim.erp_height``), raised
+    to the policy's ``render_size`` when it declares one, so its geometry encoder never sees an
+    upsampled panorama (the VLM images are downsized from the same render)."""
+    from .inputs import render_height
+
+    return render_height(sim_height, getattr(policy, "render_size", None))

@@ -14,7 +14,8 @@ cells tile the sphere in ERP order (row 0 at the top, column 0 at lon = −π), 
 Encoders (the ablation of Table "spatial encoder"): ``panovggt`` (default; 2048-d, 37×74 — our
 implementation in :mod:`panovln_cli.policy.panovggt`, loading the official weights), and slots
 that import their upstream packages lazily: ``unik3d`` (``unik3d.models.UniK3D``, DINOv2 ViT-L/14
-``pixel_encoder``), ``da2`` (``da2.model.spherevit.SphereViT``, its ``dino`` ViT-L/14) and
+``pixel_encoder``), ``da2`` (``da2.model.spherevit.SphereViT``, its ``dino`` ViT-L/14, fed at the size DA²'s own
+inference uses: 580k–620k pixels, 1092×546 for a panorama) and
 ``dap`` (the Insta360 DAP checkout: ``networks.models.make`` → ``core.pretrained``, a DINOv3
 ViT-L/16). Their last ViT layer is 1024-d.
 """
@@ -32,6 +33,7 @@ import torch
 from torch import nn
 
 from ..errors import ConfigError, DataError, MissingDependencyError
+from .inputs import DA2_MAX_PIXELS, DA2_MIN_PIXELS, geometry_input_size
 from .panovggt import IMAGENET_MEAN, IMAGENET_STD, PANOVGGT_HUB_ID, Aggregator, PanoVGGTConfig, load_panovggt
 
 log = logging.getLogger(__name__)
@@ -41,7 +43,7 @@ UNIK3D_HUB_ID = "lpiccinelli/unik3d-vitl"
 DA2_HUB_ID = "haodongli/DA-2"
 # DA-2 configs/infer.json, "spherevit" section (SphereViT.from_pretrained takes the config dict)
 DA2_CONFIG = {
-    "inference": {"min_pixels": 580000, "max_pixels": 620000},
+    "inference": {"min_pixels": DA2_MIN_PIXELS, "max_pixels": DA2_MAX_PIXELS},
     "spherevit": {
         "vit_w_esphere": {"input_dims": [1024, 1024, 1024, 1024], "hidden_dim": 512, "num_heads": 8,
                           "expansion": 4, "num_layers_head": [2, 2, 2], "dropout": 0.0,
@@ -344,10 +346,10 @@ def build_geometry_encoder(geom_cfg, device=None, dtype=None) -> GeometryEncoder
                           fix="use encoder: panovggt (tiny) or none for CPU tests")
     if name == "unik3d":
         enc = UniK3DEncoder((w, h), geom_cfg.checkpoint)
-    elif name == "da2":
-        enc = DA2Encoder((w, h), geom_cfg.checkpoint)
+    elif name == "da2":  # within DA²'s own inference pixel range (1036x518 -> 1092x546)
+        enc = DA2Encoder(geometry_input_size(geom_cfg), geom_cfg.checkpoint)
     elif name == "dap":
-        enc = DAPEncoder((w // 16 * 16, h // 16 * 16), geom_cfg.checkpoint, geom_cfg.code_dir)
+        enc = DAPEncoder(geometry_input_size(geom_cfg), geom_cfg.checkpoint, geom_cfg.code_dir)
     else:
         raise ConfigError(f"unknown geometry encoder '{name}'", where="policy.geometry.encoder",
                           fix="one of panovggt, unik3d, da2, dap, depth, none")

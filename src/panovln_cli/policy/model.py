@@ -184,6 +184,15 @@ class PanoVLNPolicy:
         return bool(self.network.uses_geometry and self.cfg.geometry.encoder == "depth"
                     and self.cfg.observation != "perspective")
 
+    @property
+    def render_size(self) -> tuple[int, int] | None:
+        """(W, H) the current panorama should be rendered at (``None``: the simulator's own size):
+        with an RGB geometry encoder on, its input size (1036×518), from which the VLM's 960×480
+        current image is downsized (:func:`.inputs.current_render_size`)."""
+        from .inputs import current_render_size
+
+        return current_render_size(self.cfg) if self.network.uses_geometry else None
+
     # ------------------------------------------------------------------ the Policy protocol
     def reset(self, episode: Any = None, sim: Any = None) -> None:
         self.cache.reset(episode)

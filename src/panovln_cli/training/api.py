@@ -87,7 +87,7 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
     """Episodes, samples and a filled frame cache (rank 0 builds the synthetic benchmark first)."""
     from .dataset import TrainDataset
     from .frames import FrameCache
-    from .samples import all_frame_keys, build_samples, load_training_episodes
+    from .samples import all_frame_keys, build_samples, erp_render_height, load_training_episodes
 
     if episodes is None:
         if dist.is_main:
@@ -103,7 +103,8 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
             rec_eps, rec_samples = load_or_build_recovery(cfg, episodes, out, dist, progress)
             episodes, samples = list(episodes) + rec_eps, list(samples) + rec_samples
     cache_dir = Path(cfg.train.frame_cache_dir) if cfg.train.frame_cache_dir else out / "frames"
-    cache = FrameCache(cache_dir, cfg.sim, perspective_hfov_deg=cfg.policy.perspective_hfov_deg)
+    cache = FrameCache(cache_dir, cfg.sim, perspective_hfov_deg=cfg.policy.perspective_hfov_deg,
+                       erp_height=erp_render_height(cfg))
     by_key = {(e.scene_id, str(e.episode_id)): e for e in episodes}
     n = cache.ensure(all_frame_keys(samples, cfg), by_key, rank=dist.rank, world_size=dist.world_size,
                      progress=progress if dist.is_main else None)

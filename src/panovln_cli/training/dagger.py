@@ -31,7 +31,7 @@ from ..policy.base import Plan, PolicyInput, one_hot_plan
 from ..sampling import select_states_from_config, stable_seed
 from .distributed import DistInfo, barrier
 from .frames import trajectory_fingerprint
-from .samples import SCENES_DIR_KEY, TrainSample, history_indices
+from .samples import SCENES_DIR_KEY, TrainSample, erp_render_height, history_indices
 
 log = logging.getLogger(__name__)
 HEADINGS_KEY = "_headings"  # Episode.extra: recorded headings of a visited trajectory
@@ -119,7 +119,7 @@ def label_rollout(sim: Any, episode: Any, record: dict, cfg: Any, round_: int,
     chosen = set(select_states_from_config(acts, cfg.data, key=ep.episode_id)) | set(extra_states or ())
     states = sorted(t for t in chosen if 0 <= t < n_states)
     goal = np.asarray(episode.goal_position, dtype=np.float64)
-    fp = trajectory_fingerprint(ep, cfg.sim)
+    fp = trajectory_fingerprint(ep, cfg.sim, erp_render_height(cfg))
     out = []
     for t in states:
         st = AgentState(np.asarray(record["positions"][t], dtype=np.float64),

@@ -3,7 +3,8 @@
 A frame is the observation of state ``t`` of an episode's expert trajectory: position = the
 recorded gt location ``t`` (or the simulator replay of the gt actions when locations are
 missing), heading = start heading + 15° per ``left`` − 15° per ``right`` before ``t``. It is
-rendered exactly as evaluation renders (``sim.erp_height`` ERP, or the perspective camera) and
+rendered exactly as evaluation renders (``sim.erp_height`` ERP — raised to the geometry encoder's
+input height when one is on, ``samples.erp_render_height`` — or the perspective camera) and
 resized to the size the policy consumes, then stored as PNG under
 
     CACHE/<scene>/<episode>/<mode>-<W>x<H>/<step:05d>.png
@@ -47,8 +48,9 @@ class FrameKey:
         return Path(scene) / ep / f"{self.mode}-{self.size[0]}x{self.size[1]}" / f"{self.step:05d}.png"
 
 
-def trajectory_fingerprint(episode: Any, sim_cfg: Any = None) -> str:
-    """A short hash of what the frames of an episode depend on (poses, render settings)."""
+def trajectory_fingerprint(episode: Any, sim_cfg: Any = None, erp_height: int | None = None) -> str:
+    """A short hash of what the frames of an episode depend on (poses, render settings);
+    ``erp_height`` is the ERP render height when it differs from ``sim_cfg.erp_height``."""
     import hashlib
 
     h = hashlib.blake2b(digest_size=6)
@@ -62,7 +64,7 @@ def trajectory_fingerprint(episode: Any, sim_cfg: Any = None) -> str:
     if heads is not None:
         h.update(np.round(np.asarray(heads, dtype=np.float64), 5).tobytes())
     if sim_cfg is not None:
-        h.update(repr((sim_cfg.backend, sim_cfg.erp_height, sim_cfg.perspective_width, sim_cfg.perspective_height,
+        h.update(repr((sim_cfg.backend, int(erp_height or sim_cfg.erp_height), sim_cfg.perspective_width, sim_cfg.perspective_height,
                        sim_cfg.perspective_hfov_deg, sim_cfg.camera_height_m,
                        getattr(sim_cfg, "erp_sampling", None))).encode())
     return h.hexdigest()
@@ -153,9 +155,13 @@ def decode_depth_png(data: bytes) -> np.ndarray:
 
 
 class FrameCache:
-    def __init__(self, root: str | Path, sim_cfg: Any, *, perspective_hfov_deg: float = 90.0):
+    def __init__(self, root: str | Path, sim_cfg: Any, *, perspective_hfov_deg: float = 90.0,
+                 erp_height: int | None = None):
         self.root = Path(root)
         self.sim_cfg = sim_cfg
+        # RGB ERPs are rendered at this height (``samples.erp_render_height``: sim.erp_height, raised to
+        # the geometry encoder's input height), then resized to the key's size
+        self.erp_height = int(erp_height or sim_cfg.erp_height)
         self.hfov = perspective_hfov_deg
 
     def path(self, key: FrameKey) -> Path:
@@ -187,7 +193,7 @@ class FrameCache:
             obs = sim.render_perspective(self.hfov, self.sim_cfg.perspective_width,
                                          self.sim_cfg.perspective_height, depth=False, state=state)
         else:
-            obs = sim.render_erp(self.sim_cfg.erp_height, depth=False, state=state)
+            obs = sim.render_erp(self.erp_height, depth=False, state=state)
         rgb = obs.rgb
         if (rgb.shape[1], rgb.shape[0]) != tuple(size):
             rgb = resize(rgb, size[0], size[1])

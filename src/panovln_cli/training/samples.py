@@ -53,7 +53,7 @@ def samples_for_episode(episode: Any, cfg: Any, *, states: Iterable[int] | None 
     chosen = list(states) if states is not None else select_states_from_config(acts, cfg.data,
                                                                                 key=episode.episode_id)
     h = cfg.policy.horizon
-    fp = trajectory_fingerprint(episode, cfg.sim)
+    fp = trajectory_fingerprint(episode, cfg.sim, erp_render_height(cfg))
     out = []
     for t in chosen:
         out.append(TrainSample(
@@ -85,7 +85,20 @@ def frame_sizes(cfg: Any) -> tuple[tuple[int, int], tuple[int, int]]:
     """(current size, history size) the policy consumes, as (W, H)."""
     if cfg.policy.observation == "perspective":
         return tuple(cfg.policy.perspective_current_size), tuple(cfg.policy.perspective_history_size)
-    return tuple(cfg.policy.current_erp_size), tuple(cfg.policy.history_erp_size)
+    from ..policy.inputs import current_render_size
+
+    # the current frame at the size the policy asks for (its geometry encoder's input, 1036x518,
+    # when one is on): the encoder takes it as is, the VLM's 960x480 image is downsized from it
+    cur = current_render_size(cfg.policy) or cfg.policy.current_erp_size
+    return tuple(cur), tuple(cfg.policy.history_erp_size)
+
+
+def erp_render_height(cfg: Any) -> int:
+    """ERP height training frames are rendered at: what evaluation renders for this policy
+    (``sim.erp_height``, raised to the geometry encoder's input height, ``policy.inputs.render_height``)."""
+    from ..policy.inputs import current_render_size, render_height
+
+    return render_height(cfg.sim.erp_height, current_render_size(cfg.policy))
 
 
 def frame_keys(sample: TrainSample, cfg: Any) -> tuple[FrameKey, list[FrameKey]]:
@@ -183,6 +196,8 @@ def load_training_episodes(cfg: Any, progress: Callable | None = None) -> list[A
                 _ensure_synthetic(cfg, progress)
             paths = ep_mod.benchmark_paths(bench, split)
             eps = ep_mod.load_episodes(paths.episodes)
+            if kind == "rxr":
+                eps = ep_mod.filter_languages(eps, cfg.bench.languages, where=str(paths.episodes))
             scenes = str(paths.scenes_dir)
         if limit is not None:
             eps = subset_episodes(list(eps), limit, int(cfg.train.seed), spec)

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from ._base import Section
 
 SYNTHETIC_MIN_GEODESIC_M = 3.0  # R2R-style episodes: 3-20 m geodesic
 SYNTHETIC_MAX_GEODESIC_M = 20.0
+RXR_LANGUAGES = ("en-IN", "en-US", "hi-IN", "te-IN")  # RxR / RxR-CE instruction languages
 
 
 class BenchConfig(Section):
@@ -25,6 +26,10 @@ class BenchConfig(Section):
     scenes_dir: str | None = Field(None, description="R2R-CE / RxR-CE scenes (mp3d/<scan>/<scan>.glb below it; "
                                    "'panovln eval --scenes-dir'); default: scene_datasets/ beside data_dir")
     synthetic_dir: str = "data/synthetic"
+    languages: list[str] | None = Field(
+        None, description="RxR-CE only: keep the episodes whose instruction language is one of these "
+        f"({', '.join(RXR_LANGUAGES)}); None = all (the paper does not say; every shipped preset uses all). "
+        "Applies to 'bench.name: rxr' evaluation and 'rxr:SPLIT' training sources")
     episodes: int | None = Field(None, ge=1, description="evaluate only the first N episodes")
     dataset: str | None = Field(None, description="a VLN-CE dataset directory written by 'panovln build-data' "
                                 "(episodes/<split>/<split>.json.gz + scenes/); overrides bench.name")
@@ -51,6 +56,20 @@ class BenchConfig(Section):
     ceilings: bool = Field(True, description="close the houses with ceilings")
     build_workers: int | None = Field(None, ge=1, description="processes building houses in parallel "
                                       "(default: min(2, cores)); the output does not depend on it")
+
+    @field_validator("languages")
+    @classmethod
+    def _languages(cls, v: list[str] | None) -> list[str] | None:
+        if v is None:
+            return None
+        if not v:
+            raise ValueError("bench.languages is empty; list RxR-CE languages "
+                             f"({', '.join(RXR_LANGUAGES)}) or leave it null for all of them")
+        bad = [x for x in v if x not in RXR_LANGUAGES]
+        if bad:
+            raise ValueError(f"bench.languages: unknown language {', '.join(map(repr, bad))}; RxR-CE has "
+                             f"{', '.join(RXR_LANGUAGES)} (null = all)")
+        return list(dict.fromkeys(v))
 
     @model_validator(mode="after")
     def _ranges(self) -> BenchConfig:
