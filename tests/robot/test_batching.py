@@ -191,6 +191,42 @@ def test_bad_inputs_and_a_failing_sample_fail_alone_in_their_batch():
     assert all(a is b for a, b in zip(after.history.frames, frames)) and step == 0
 
 
+def test_batched_calls_with_frames_build_the_histories_they_build_alone():
+    """Requests carrying 'frames' (the observations between two calls) in one batch: each session's
+    history gains its frames then its image, as alone; a wrong count fails alone (422)."""
+
+    def run(max_batch: int):
+        pol = Gate(BatchScripted(), at=4)
+        svc = PlanService(pol, _cfg(f"robot.max_batch={max_batch}", "robot.batch_wait_ms=0"))
+        for k in range(1, 5):
+            svc.plan(_req(f"s{k}"), erp(seed=k))
+        _, threads = _fire(svc, [(_req("s0"), erp(seed=9))])
+        threads[0].start()
+        assert pol.entered.wait(20)
+        reqs = [(_req(f"s{k}", step=4, reset=False), erp(seed=10 + k), [erp(seed=20 + 3 * k + j) for j in range(3)])
+                for k in (1, 2, 3)]
+        reqs.append((_req("s4", step=4, reset=False), erp(seed=14), [erp(seed=40)]))  # needs 3: 422
+        late, late_threads = _fire(svc, reqs)
+        _start_in_order(svc, late_threads)
+        pol.open()
+        for t in threads + late_threads:
+            t.join(30)
+        assert isinstance(late[3], ProtocolError) and late[3].status == 422 and "needs 3" in late[3].detail
+        assert svc._sessions["s4"].step == 0 and len(svc._sessions["s4"].history) == 1
+        hist = {s: svc._sessions[s].history for s in ("s1", "s2", "s3")}
+        return late[:3], hist, pol.inner.batch_sizes
+
+    alone, h_alone, sizes_alone = run(1)
+    batched, h_batched, sizes = run(4)
+    assert sizes_alone == [] and sizes == [3]  # the three valid requests shared one call
+    for a, b in zip(alone, batched):
+        assert a.actions == b.actions and a.execute == b.execute and a.warnings is None is b.warnings
+    for s in h_alone:
+        assert len(h_alone[s]) == len(h_batched[s]) == 5  # start + 3 frames + image: one per executed action
+        for x, y in zip(h_alone[s].frames, h_batched[s].frames):
+            np.testing.assert_array_equal(x, y)
+
+
 def test_policies_without_plan_batch_are_looped_in_arrival_order():
     inner = ScriptedPolicy([[1] * 18, [2] * 18, [3] * 18])
     pol = Gate(inner)
@@ -222,18 +258,22 @@ def tiny_policy():
 
 
 def _session_calls(n_sessions: int, n_calls: int):
-    """Per session: (instruction, [(step, reset, jpeg)]) with distinct images and instructions."""
+    """Per session: (instruction, [(step, reset, jpeg, frames)]) with distinct images and instructions;
+    4 actions between calls, so each later call carries the 3 observations before its image."""
     plans = []
     for s in range(n_sessions):
         instr = "walk to the kitchen" + " and turn left" * s
-        calls = [(4 * k, k == 0, encode_jpeg(erp(64, seed=100 * s + k))) for k in range(n_calls)]
+        calls = [(4 * k, k == 0, encode_jpeg(erp(64, seed=100 * s + 4 * k)),
+                  [encode_jpeg(erp(64, seed=100 * s + 4 * k - j)) for j in (3, 2, 1)] if k else [])
+                 for k in range(n_calls)]
         plans.append((instr, calls))
     return plans
 
 
 def test_concurrent_sessions_get_the_answers_they_get_alone(tiny_policy):
-    """N sessions fire their calls concurrently over HTTP (live uvicorn); the batched answers equal the
-    unbatched server's (max_batch = 1) answers: same actions and E, uncertainties within tolerance."""
+    """N sessions fire their calls (with 'frames') concurrently over HTTP (live uvicorn); the batched
+    answers equal the unbatched server's (max_batch = 1) answers: same actions and E, uncertainties
+    within tolerance."""
     from panovln_cli.robot.plan_client import PlanClient
     from panovln_cli.robot.server import create_app
 
@@ -252,8 +292,9 @@ def test_concurrent_sessions_get_the_answers_they_get_alone(tiny_policy):
                 client = PlanClient(srv.url, timeout_s=60)
                 try:
                     instr, steps = script[s]
-                    answers[s] = [client.plan(jpeg, instruction=instr, session=f"robot{s}", reset=reset, step=step)
-                                  for step, reset, jpeg in steps]
+                    answers[s] = [client.plan(jpeg, instruction=instr, session=f"robot{s}", reset=reset, step=step,
+                                              frames=frames)
+                                  for step, reset, jpeg, frames in steps]
                 except BaseException as exc:  # noqa: BLE001 - reported by the test thread
                     errors.append(exc)
                 finally:
@@ -280,4 +321,5 @@ def test_concurrent_sessions_get_the_answers_they_get_alone(tiny_policy):
     for s in range(n):
         for a, b in zip(alone[s], batched[s]):
             assert a.actions == b.actions and a.execute == b.execute and a.session == b.session
+            assert a.warnings == b.warnings == ()  # every call sent its frames
             np.testing.assert_allclose(b.uncertainty, a.uncertainty, atol=1e-4, rtol=1e-4)

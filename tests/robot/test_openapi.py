@@ -18,19 +18,24 @@ from panovln_cli.robot.server import create_app
 
 
 def test_openapi_json_describes_the_real_fields_responses_and_errors():
-    cfg = load_config(None, ["robot.max_pixels=123456"]).config
+    cfg = load_config(None, ["robot.max_pixels=123456", "robot.max_frames_per_call=7"]).config
     c = TestClient(create_app(ScriptedPolicy(), cfg))
     r = c.get("/openapi.json")
     assert r.status_code == 200
     doc = r.json()
     plan = doc["paths"]["/v1/plan"]["post"]
     form = plan["requestBody"]["content"]["multipart/form-data"]["schema"]
-    assert set(form["properties"]) == {"image", "instruction", "session", "reset", "step"}
+    assert set(form["properties"]) == {"image", "instruction", "session", "reset", "step", "frames"}
+    frames = form["properties"]["frames"]
+    assert frames["type"] == "array" and frames["items"]["format"] == "binary" and frames["maxItems"] == 7
+    assert "robot.max_frames_per_call" in frames["description"] and "7 frames per call" in doc["info"]["description"]
     assert set(form["required"]) == {"image", "instruction", "session", "step"}
     assert form["properties"]["image"]["format"] == "binary" and "123456" in form["properties"]["image"]["description"]
     assert {int(k) for k in plan["responses"]} == {200, *ERROR_CODES}
     ok = plan["responses"]["200"]["content"]["application/json"]["schema"]
     assert set(ok["required"]) == {"actions", "uncertainty", "execute", "latency_s", "model", "session"}
+    assert ok["properties"]["warnings"] == {**ok["properties"]["warnings"], "type": "array", "items": {"type": "string"}}
+    assert set(ok["properties"]) == set(ok["required"]) | {"warnings"} and ok["additionalProperties"] is False
     reset = doc["paths"]["/v1/reset"]["post"]["requestBody"]["content"]
     session_rule = form["properties"]["session"]
     assert all(v["schema"]["properties"]["session"] == session_rule for v in reset.values())

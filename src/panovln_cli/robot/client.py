@@ -3,6 +3,13 @@ policy stops, the trial times out or the call budget is spent. Synchronous by de
 paper; ``asynchronous=True`` requests the next plan (for the pose the robot will reach) while the
 robot still executes the tail of the current prefix.
 
+History spacing (DESIGN §4.6): the runner captures the observation after each executed action and
+sends, with each request, those since the previous request except the last (which is the
+request's ``image``) as ``frames``, so the server's history holds one frame per executed action
+as in training and simulation. With ``asynchronous=True`` the request leaves before the rest of
+the prefix is executed: a simulated robot renders the frames of the actions still to run
+(``capture_after_each``), a real robot sends its current frame for them (as it does for ``image``).
+
 Every trial writes the DESIGN §4.4 log. Any server failure (unreachable, too slow, an error
 answer) or robot fault stops the robot and ends the trial with reason ``abort``; the log stays
 valid JSONL with a final ``end`` event.
@@ -80,6 +87,8 @@ class TrialRunner:
         self._moving = False
         self._rtt: list[float] = []
         self._durations: list[float] = []
+        self._frames: list[bytes] = []  # JPEGs after each action executed since the last request's image
+        self._warned: set[str] = set()
 
     # ------------------------------------------------------------------ events
     def _motion(self, on: bool) -> None:
@@ -100,24 +109,42 @@ class TrialRunner:
         return self.log.now()
 
     # ------------------------------------------------------------------ calls
-    def _request(self, image: Any, step: int) -> PlanReply:
-        call = self.calls
-        self.calls += 1
+    def _encode(self, image: Any) -> bytes:
+        """An RGB frame as the JPEG the server gets (already-encoded bytes pass through)."""
+        if isinstance(image, bytes):
+            return image
         w = self.s.send_width
         if w is not None and image.shape[1] > w:  # 1920x960 camera -> 960x480: 4x less to send and decode
             image = resize(image, w, w // 2)
-        jpeg = encode_jpeg(image, self.s.jpeg_quality)
-        self.log.write("request", call=call, step=step)
+        return encode_jpeg(image, self.s.jpeg_quality)
+
+    def _request(self, image: Any, step: int, frames: list[Any] | None = None) -> PlanReply:
+        """One call for ``step``: ``image`` is the observation there, ``frames`` those after each action
+        executed since the previous request's step except the last (E - 1), oldest first."""
+        call = self.calls
+        self.calls += 1
+        jpeg = self._encode(image)
+        sent = [self._encode(f) for f in frames or ()]
+        self.log.write("request", call=call, step=step, frames=len(sent))
         try:
             reply = self.client.plan(jpeg, instruction=self.s.instruction, session=self.session,
-                                     reset=(call == 0), step=step)
+                                     reset=(call == 0), step=step, frames=sent)
         except ServerError as exc:
             raise _Abort(f"call {call}: {exc.what}") from exc
         self._rtt.append(reply.round_trip_s)
+        extra = {"warnings": list(reply.warnings)} if reply.warnings else {}
         self.log.write("response", call=call, latency_s=round(reply.latency_s, 6), executed=reply.execute,
                        actions=reply.actions, uncertainty=[round(u, 6) for u in reply.uncertainty],
-                       round_trip_s=round(reply.round_trip_s, 6), model=reply.model)
+                       round_trip_s=round(reply.round_trip_s, 6), model=reply.model, **extra)
+        for w in reply.warnings:
+            if w not in self._warned:
+                self._warned.add(w)
+                log.warning("policy server (call %d): %s", call, w)
         return reply
+
+    def _take_frames(self) -> list[bytes]:
+        frames, self._frames = self._frames, []
+        return frames
 
     def _execute(self, action: str) -> None:
         t0 = self.clock()
@@ -201,7 +228,7 @@ class TrialRunner:
                 if self._elapsed() >= self.s.trial_timeout_s:
                     return "timeout", False
                 self._motion(False)
-                reply = self._request(self.robot.capture(), self.steps)
+                reply = self._request(self.robot.capture(), self.steps, self._take_frames())
             prefix = reply.actions[: reply.execute]
             reply = None
             for i, action in enumerate(prefix):
@@ -211,12 +238,18 @@ class TrialRunner:
                     return "timeout", False
                 if (pool is not None and pending is None and "stop" not in prefix
                         and self.calls < self.s.max_calls and self._time_to_request(prefix[i:])):
-                    image = self._lookahead_image(prefix[i:])
-                    pending = pool.submit(self._request, image, self.steps + len(prefix) - i)
+                    ahead = self._lookahead_images(prefix[i:])  # after each remaining action; last: image
+                    frames = self._take_frames() + ahead[:-1]
+                    pending = pool.submit(self._request, ahead[-1], self.steps + len(prefix) - i, frames)
                 if pending is not None and pending.done() and pending.exception() is not None:
                     pending.result()  # the next plan failed: stop now, not after the prefix
                 self._motion(True)
                 self._execute(action)
+                # the observation after this action is a 'frames' entry of the next request, unless that
+                # request was already sent (async) or this is the prefix's last action (its view is the
+                # next request's image) or a stop follows (no next request)
+                if pending is None and i + 1 < len(prefix) and prefix[i + 1] != "stop":
+                    self._frames.append(self._encode(self.robot.capture()))
             if pending is not None:
                 if not pending.done():
                     self._motion(False)  # the robot stands while it waits for the plan
@@ -225,11 +258,17 @@ class TrialRunner:
                 finally:
                     pending = None
 
-    def _lookahead_image(self, remaining: list[str]) -> Any:
-        """The frame for a plan that starts after ``remaining``: rendered there by a simulated robot,
-        the current frame on a real one (the tail is short: ~one round trip of motion)."""
-        fn = getattr(self.robot, "capture_after", None)
-        return fn(remaining) if fn is not None else self.robot.capture()
+    def _lookahead_images(self, remaining: list[str]) -> list[Any]:
+        """The observations after each action of ``remaining`` (the last one is the image of a plan that
+        starts there): rendered by a simulated robot, the current frame for all of them on a real one
+        (the tail is short: ~one round trip of motion)."""
+        each = getattr(self.robot, "capture_after_each", None)
+        if each is not None:
+            return list(each(remaining))
+        after = getattr(self.robot, "capture_after", None)
+        if after is not None:
+            return [after(remaining[: k + 1]) for k in range(len(remaining))]
+        return [self._encode(self.robot.capture())] * len(remaining)  # encoded once
 
 
 def run_trial(robot: Robot, cfg: Any, instruction: str, out_dir: str | Path, *, setting: str | None = None,

@@ -26,9 +26,10 @@ ERROR_CODES = {
     401: "missing or wrong bearer token",
     404: "unknown session (open it with reset=true)",
     409: "step went backwards, or the instruction changed within a session",
-    413: "body larger than robot.max_request_mb, or image larger than robot.max_pixels",
+    413: "body larger than robot.max_request_mb, or image or frame larger than robot.max_pixels",
     415: "not a JPEG, or the body is not a form",
-    422: "missing or invalid field, or the panorama is not 2:1",
+    422: "missing or invalid field, a panorama that is not 2:1, more frames than robot.max_frames_per_call, "
+         "or a 'frames' count that disagrees with the change in step",
     500: "the policy raised (the server keeps serving)",
 }
 SESSION_SCHEMA = {"type": "string", "minLength": 1, "maxLength": MAX_SESSION_CHARS,
@@ -62,6 +63,15 @@ def openapi_schema(cfg: Any, *, auth: bool = False) -> dict:
                       "description": "true opens or restarts the session and clears its history"},
             "step": {"type": "integer", "minimum": 0, "maximum": MAX_STEP,
                      "description": "actions executed so far in this session; never decreases"},
+            "frames": {"type": "array", "maxItems": int(rc.max_frames_per_call),
+                       "items": {"type": "string", "format": "binary"},
+                       "description": "repeated image/jpeg parts, oldest first: the observations after each "
+                                      "action executed since the previous call except the last, which is "
+                                      "'image' (same checks as 'image'). A continuing session sends "
+                                      "step - previous step - 1 of them (E - 1), a reset call step of them "
+                                      "(the observations at steps 0..step-1); another count is a 422. "
+                                      "Without them the call is served and the answer carries 'warnings'. "
+                                      f"At most {int(rc.max_frames_per_call)} (robot.max_frames_per_call; more: 422)"},
         },
     }
     plan_ok = {
@@ -75,6 +85,9 @@ def openapi_schema(cfg: Any, *, auth: bool = False) -> dict:
             "latency_s": {"type": "number", "minimum": 0},
             "model": {"type": "string"},
             "session": {"type": "string"},
+            "warnings": {"type": "array", "items": {"type": "string"},
+                         "description": "present when the call was served with a caveat, e.g. sent no 'frames' "
+                                        "after several executed actions (history spaced one frame per call)"},
         },
     }
     reset_body = {"type": "object", "required": ["session"], "properties": {"session": SESSION_SCHEMA}}
@@ -84,6 +97,7 @@ def openapi_schema(cfg: Any, *, auth: bool = False) -> dict:
         "info": {"title": "panovln policy server", "version": "1",
                  "description": f"Limits: request body {limit_mb:g} MiB (robot.max_request_mb), "
                                 f"{int(rc.max_pixels)} decoded pixels per image (robot.max_pixels), "
+                                f"{int(rc.max_frames_per_call)} frames per call (robot.max_frames_per_call), "
                                 f"{int(rc.max_sessions)} sessions (robot.max_sessions, least recently used "
                                 f"dropped), {int(rc.session_history)} history frames per session stored at "
                                 f"{tuple(cfg.policy.history_erp_size)} (robot.session_history), step <= {MAX_STEP}."},

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,6 +20,7 @@ class PlanReply:
     model: str
     session: str
     round_trip_s: float  # request sent -> response parsed (inference + network + coding)
+    warnings: tuple[str, ...] = ()  # the server's caveats (e.g. a call without 'frames')
 
 
 class PlanClient:
@@ -47,14 +49,19 @@ class PlanClient:
             raise self._fail(f"health check answered {r.status_code}: {r.text[:200]}")
         return r.json()
 
-    def plan(self, jpeg: bytes, *, instruction: str, session: str, reset: bool, step: int) -> PlanReply:
+    def plan(self, jpeg: bytes, *, instruction: str, session: str, reset: bool, step: int,
+             frames: Sequence[bytes] = ()) -> PlanReply:
+        """One ``/v1/plan`` call. ``frames``: JPEGs of the observations after each action executed since
+        the previous call except the last (``jpeg``), oldest first: E - 1 after E actions (DESIGN §4.6)."""
         t0 = time.perf_counter()
         if self.delay_s:
             time.sleep(self.delay_s / 2)
         data = {"instruction": instruction, "session": session, "reset": "true" if reset else "false",
                 "step": str(int(step))}
+        files = [("image", ("frame.jpg", jpeg, "image/jpeg"))]
+        files += [("frames", (f"frame{k:03d}.jpg", f, "image/jpeg")) for k, f in enumerate(frames)]
         try:
-            r = self._http.post(PLAN_PATH, data=data, files={"image": ("frame.jpg", jpeg, "image/jpeg")})
+            r = self._http.post(PLAN_PATH, data=data, files=files)
         except self._httpx.TimeoutException as exc:
             raise self._fail(f"policy server too slow: no answer within the request timeout ({exc})") from exc
         except self._httpx.HTTPError as exc:
@@ -73,7 +80,7 @@ class PlanClient:
         if self.delay_s:
             time.sleep(self.delay_s / 2)
         return PlanReply(list(resp.actions), list(resp.uncertainty), resp.execute, resp.latency_s, resp.model,
-                         resp.session, time.perf_counter() - t0)
+                         resp.session, time.perf_counter() - t0, tuple(resp.warnings or ()))
 
     def reset(self, session: str) -> None:
         try:

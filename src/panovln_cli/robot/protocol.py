@@ -1,7 +1,9 @@
 """The robot server's wire protocol (DESIGN §4.6): typed models, JPEG coding and validation.
 
 ``POST /v1/plan`` (multipart form): ``image`` (JPEG file, a 2:1 panorama), ``instruction``,
-``session``, ``reset`` (``true``/``false``) and ``step`` (actions executed so far). Responses are
+``session``, ``reset`` (``true``/``false``), ``step`` (actions executed so far) and optional
+repeated ``frames`` (JPEG files, oldest first: the observations after each action executed since
+the previous call except the last, which is ``image``; see :func:`expected_frames`). Responses are
 JSON only; images travel as JPEG bytes. Nothing is ever unpickled.
 """
 
@@ -67,6 +69,24 @@ class PlanResponse(_Model):
     latency_s: float = Field(ge=0)
     model: str
     session: str
+    warnings: list[str] | None = None  # e.g. a call without 'frames' (history spaced one frame per call)
+
+
+def expected_frames(step: int, previous_step: int | None) -> int:
+    """How many ``frames`` a ``/v1/plan`` call at ``step`` carries (DESIGN §4.6).
+
+    The server's history holds, like training and simulation, the start observation and one frame
+    per executed action: after a call at ``step`` it is ``step + 1`` frames long and ``image`` is
+    frame ``step``. A continuing session (``previous_step``: the step of its last successful call,
+    whose ``image`` the history already holds) needs the observations after the actions
+    ``previous_step + 1 .. step - 1``: ``step - previous_step - 1`` frames (E - 1 after E executed
+    actions; 0 when the step did not change, and then ``image`` replaces the newest frame). A
+    first or reset call (``previous_step`` None: nothing held, the step change counts from 0)
+    needs the observations at steps ``0 .. step - 1``: ``step`` frames (0 for a trial opened at
+    step 0, which is what clients do)."""
+    if previous_step is None:
+        return int(step)
+    return max(int(step) - int(previous_step) - 1, 0)
 
 
 class HealthResponse(_Model):
@@ -131,34 +151,43 @@ def jpeg_size(data: bytes) -> tuple[int, int] | None:
     return None
 
 
-def decode_jpeg(data: bytes, max_pixels: int | None = None) -> np.ndarray:
-    """JPEG bytes -> RGB uint8 (H, W, 3); raises :class:`ProtocolError` for anything else.
-
-    The size is read from the frame header first: more than ``max_pixels`` (``robot.max_pixels``)
-    is a 413 and a wrong aspect ratio a 422, both before any pixel is decoded."""
-    import cv2
-
+def check_jpeg(data: bytes, max_pixels: int | None = None, part: str = "the 'image' part") -> tuple[int, int]:
+    """(width, height) of a JPEG panorama from its headers alone, or :class:`ProtocolError`: empty (400),
+    not a JPEG (415), no frame header (400), more than ``max_pixels`` (``robot.max_pixels``, 413),
+    not 2:1 (422). ``part`` names the form part in the detail (e.g. ``"'frames' part 3"``)."""
     if not data:
-        raise ProtocolError("invalid image", "the 'image' part is empty", 400)
+        raise ProtocolError("invalid image", f"{part} is empty", 400)
     if not data.startswith(JPEG_MAGIC):
-        raise ProtocolError("invalid image", "the 'image' part is not a JPEG (bad magic bytes); "
+        raise ProtocolError("invalid image", f"{part} is not a JPEG (bad magic bytes); "
                             "send the panorama encoded as image/jpeg", 415)
     size = jpeg_size(data)
     if size is None or size[0] == 0 or size[1] == 0:
-        raise ProtocolError("invalid image", "the JPEG has no valid frame header (truncated or corrupt)", 400)
+        raise ProtocolError("invalid image", f"{part}: the JPEG has no valid frame header (truncated or corrupt)",
+                            400)
     w, h = size
     if max_pixels is not None and w * h > max_pixels:
-        raise ProtocolError("image too large", f"the panorama is {w}x{h} = {w * h} pixels, more than "
+        raise ProtocolError("image too large", f"{part}: the panorama is {w}x{h} = {w * h} pixels, more than "
                             f"robot.max_pixels = {max_pixels}; send it smaller (e.g. 960x480; the client's "
                             "robot.send_width does that)", 413)
     if not is_erp_shape(w, h):
-        raise ProtocolError("invalid image", f"the panorama must be equirectangular with width = 2 x height "
-                            f"(+-{ASPECT_TOLERANCE_PX} px); got {w}x{h}", 422)
+        raise ProtocolError("invalid image", f"{part}: the panorama must be equirectangular with width = "
+                            f"2 x height (+-{ASPECT_TOLERANCE_PX} px); got {w}x{h}", 422)
+    return w, h
+
+
+def decode_jpeg(data: bytes, max_pixels: int | None = None, part: str = "the 'image' part") -> np.ndarray:
+    """JPEG bytes -> RGB uint8 (H, W, 3); raises :class:`ProtocolError` for anything else.
+
+    The size is read from the frame header first (:func:`check_jpeg`): more than ``max_pixels``
+    (``robot.max_pixels``) is a 413 and a wrong aspect ratio a 422, both before any pixel is decoded."""
+    import cv2
+
+    w, h = check_jpeg(data, max_pixels, part)
     buf = np.frombuffer(data, dtype=np.uint8)
     rgb_flag = getattr(cv2, "IMREAD_COLOR_RGB", None)  # OpenCV >= 4.10 decodes straight to RGB
     img = cv2.imdecode(buf, rgb_flag if rgb_flag is not None else cv2.IMREAD_COLOR)
     if img is None or img.ndim != 3 or img.shape[:2] != (h, w):
-        raise ProtocolError("invalid image", "the JPEG could not be decoded (truncated or corrupt)", 400)
+        raise ProtocolError("invalid image", f"{part}: the JPEG could not be decoded (truncated or corrupt)", 400)
     return img if rgb_flag is not None else cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 

@@ -1,6 +1,7 @@
 """The policy server (FastAPI + uvicorn): ``create_app(policy, cfg)`` and ``serve(...)``.
 
-It loads the policy once, keeps a per-session history of the latest frames, runs one model call
+It loads the policy once, keeps a per-session history of the latest frames (one per executed action:
+the call's ``frames`` and ``image``), runs one model call
 at a time and batches the requests of concurrent sessions into it (``robot.max_batch``,
 ``robot.batch_wait_ms``; see ``service.py``), applies the execution strategy (CGE by default) and
 answers malformed input with a 4xx JSON ``{"error", "detail"}`` while it keeps serving. Binds 127.0.0.1 unless told otherwise;
@@ -25,6 +26,7 @@ from .protocol import (
     ProtocolError,
     ResetRequest,
     ResetResponse,
+    check_jpeg,
     decode_jpeg,
     parse_bool,
 )
@@ -124,6 +126,7 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
     token = token if token is not None else _token_from_cfg(cfg)
     limit = int(cfg.robot.max_request_mb * 1024 * 1024)
     max_pixels = int(cfg.robot.max_pixels)
+    max_frames = int(cfg.robot.max_frames_per_call)
     app = FastAPI(title="panovln policy server", version="1", docs_url=None, redoc_url=None,
                   openapi_url="/openapi.json")
     app.state.service = svc
@@ -163,16 +166,24 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
             raise ProtocolError("unauthorized", "missing or wrong bearer token (header 'Authorization: "
                                 "Bearer <token>')", 401)
 
+    def too_many_frames(n: int | None) -> ProtocolError:
+        got = f"{n}" if n is not None else f"more than {max_frames}"
+        return ProtocolError("too many frames", f"the call sent {got} 'frames' parts, more than "
+                             f"robot.max_frames_per_call = {max_frames}; call the server more often (fewer "
+                             "actions executed between calls) or raise the limit", 422)  # a maxItems violation
+
     async def read_form(request: Request) -> Any:
         ctype = request.headers.get("content-type", "")
         if not ctype.startswith(("multipart/form-data", "application/x-www-form-urlencoded")):
             raise ProtocolError("invalid request", "send a multipart/form-data body with the fields "
-                                "image, instruction, session, reset, step", 415)
-        try:
-            return await request.form(max_files=2, max_fields=16, max_part_size=limit or 1024 * 1024)
+                                "image, instruction, session, reset, step (and optional frames)", 415)
+        try:  # image + the frames allowed + one more, so that one too many is told apart from a flood
+            return await request.form(max_files=max_frames + 2, max_fields=16, max_part_size=limit or 1024 * 1024)
         except ProtocolError:  # the body limit (413) on a streamed body
             raise
         except Exception as exc:  # malformed multipart
+            if "too many files" in str(exc).lower():
+                raise too_many_frames(None) from exc
             raise ProtocolError("invalid request", f"cannot parse the form: {exc}", 400) from exc
 
     @app.get(HEALTH_PATH)
@@ -186,9 +197,18 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
         missing = [f for f in ("image", *FORM_FIELDS) if f not in form and f != "reset"]
         if missing:
             raise ProtocolError("missing fields", f"the form lacks: {', '.join(missing)}", 422)
-        image_part = form["image"]
+        images = form.getlist("image")
+        if len(images) != 1:
+            raise ProtocolError("invalid image", f"send exactly one 'image' part (got {len(images)}); the "
+                                "observations before it go in 'frames'", 422)
+        image_part = images[0]
         if isinstance(image_part, str) or not hasattr(image_part, "read"):
             raise ProtocolError("invalid image", "'image' must be a file part (JPEG)", 422)
+        frame_parts = form.getlist("frames")
+        if len(frame_parts) > max_frames:
+            raise too_many_frames(len(frame_parts))
+        if any(isinstance(f, str) or not hasattr(f, "read") for f in frame_parts):
+            raise ProtocolError("invalid frames", "'frames' must be file parts (JPEG), one per observation", 422)
         values = {f: form.get(f) for f in FORM_FIELDS}
         if any(v is not None and not isinstance(v, str) for v in values.values()):
             raise ProtocolError("invalid request", "instruction, session, reset and step are text fields", 422)
@@ -202,8 +222,23 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
         except ValidationError as exc:
             raise ProtocolError("invalid request", _describe(exc.errors()), 422) from None
         data = await image_part.read()
-        resp = await run_in_threadpool(lambda: svc.plan(req, decode_jpeg(data, max_pixels)))  # one thread hop
-        return resp.model_dump()
+        frame_data = [await f.read() for f in frame_parts]
+        names = [f"'frames' part {k} (0-based, oldest first)" for k in range(len(frame_data))]
+        check_jpeg(data, max_pixels)  # every header (image, then frames) before any pixel is decoded
+        for blob, name in zip(frame_data, names):
+            check_jpeg(blob, max_pixels, name)
+
+        def decode_and_plan() -> Any:  # one thread hop
+            from ..erp import resize
+
+            # each frame is shrunk to the history size as soon as it is decoded: one full-size frame
+            # in memory at a time, whatever the count (service.plan's own resize is then a no-op)
+            frames = [resize(decode_jpeg(blob, max_pixels, name), *svc.history_size)
+                      for blob, name in zip(frame_data, names)]
+            return svc.plan(req, decode_jpeg(data, max_pixels), frames)
+
+        resp = await run_in_threadpool(decode_and_plan)
+        return resp.model_dump(exclude_none=True)
 
     @app.post(RESET_PATH)
     async def reset(request: Request) -> Any:

@@ -9,6 +9,14 @@ it); requests that arrive while a call runs join the next batch. Each request ke
 session, history and episode id, and its answer is the one it gets alone. A request whose inputs
 are bad (unknown session, step backwards) is answered alone and the rest run; when a batched call
 raises, each sample is retried alone, so only the samples that fail by themselves fail.
+
+History spacing (DESIGN §4.6): a session's history holds one frame per executed action, as in
+training and simulation. A call carries ``frames``, the observations after each action executed
+since its previous call except the last (that one is ``image``); their count is checked against
+the change in ``step`` (:func:`~.protocol.expected_frames`) when the request's turn comes, against
+the state the previous batch committed (a mismatch is a 422 and leaves the session as it was). A
+call without ``frames`` whose step advanced by more than one (an older client) is accepted as
+before, the history then gains only ``image``, and its answer carries a ``warnings`` entry.
 """
 
 from __future__ import annotations
@@ -27,11 +35,16 @@ import numpy as np
 from ..cge import ExecutionStrategy, make_strategy, truncate_at_stop
 from ..erp import resize
 from ..policy.base import ListHistory, PolicyInput
-from .protocol import PlanRequest, PlanResponse, ProtocolError, exact_erp
+from .protocol import PlanRequest, PlanResponse, ProtocolError, exact_erp, expected_frames
 
 # u_i = -log q_i(a) is +inf when q_i(a) = 0; strict JSON has no infinity, so it travels capped
 # (any cap far above the CGE budget gives the same E).
 MAX_WIRE_UNCERTAINTY = 1e6
+FRAMES_WARNING = ("history spaced one frame per call: step went from {since} to {step} but the call sent no "
+                  "'frames', so the server's history gained only 'image' where {n} more observations belong, "
+                  "and covers more ground per frame than the policy was trained on (one frame per executed "
+                  "action). Send the observations after each executed action except the last as repeated "
+                  "'frames' JPEG parts, oldest first ({n} here); the panovln client does.")
 log = logging.getLogger(__name__)
 
 
@@ -80,6 +93,8 @@ class _Pending:
     image: np.ndarray
     stored: np.ndarray
     arrived: float
+    frames: list[np.ndarray] = field(default_factory=list)  # 'frames', stored at the history size
+    warnings: list[str] = field(default_factory=list)
     done: bool = False
     response: PlanResponse | None = None
     error: BaseException | None = None
@@ -147,12 +162,14 @@ class PlanService:
             while len(self._sessions) > self.max_sessions:
                 self._sessions.popitem(last=False)
 
-    def _session_for(self, req: PlanRequest) -> Session:
-        """The session this call plans in; a reset builds a new one that is installed only on success."""
+    def _session_for(self, req: PlanRequest, n_frames: int = 0) -> tuple[Session, str | None]:
+        """The session this call plans in (a reset builds a new one that is installed only on success)
+        and the history-spacing warning for a call without ``frames``, if it needs one."""
         with self._sessions_lock:
             if req.reset:
                 episode = SessionEpisode(f"{req.session}#{next(self._trials)}", req.instruction)
-                return Session(req.instruction, episode=episode, step=req.step)
+                sess = Session(req.instruction, episode=episode, step=req.step)
+                return sess, self._check_frames(req, None, n_frames)
             sess = self._sessions.get(req.session)
             if sess is None:
                 raise ProtocolError("unknown session", f"session {req.session!r} is not open on this server; "
@@ -163,8 +180,25 @@ class PlanService:
             if req.step < sess.step:
                 raise ProtocolError("bad step", f"step {req.step} is before the session's last step "
                                     f"{sess.step}; steps count executed actions and never decrease", 409)
+            warning = self._check_frames(req, sess.step, n_frames)
             self._sessions.move_to_end(req.session)
-            return sess
+            return sess, warning
+
+    @staticmethod
+    def _check_frames(req: PlanRequest, previous: int | None, n_frames: int) -> str | None:
+        """422 when ``frames`` were sent and their count disagrees with the change in ``step``; the
+        warning text when none were sent but some were due (an older client)."""
+        want = expected_frames(req.step, previous)
+        since = "trial start" if previous is None else f"step {previous}"
+        if n_frames and n_frames != want:
+            rule = ("a reset call at step s carries s frames (the observations at steps 0..s-1)"
+                    if previous is None else "a call after E executed actions carries E - 1 frames")
+            raise ProtocolError("frames mismatch", f"the call sent {n_frames} 'frames' but step went from {since} "
+                                f"to {req.step}, which needs {want}: {rule}, the last observation being "
+                                "'image'", 422)
+        if not n_frames and want:
+            return FRAMES_WARNING.format(since=since, step=req.step, n=want)
+        return None
 
     # ------------------------------------------------------------------ batching
     def pending(self) -> int:
@@ -177,11 +211,13 @@ class PlanService:
         with self._cond:
             return list(self._batches)
 
-    def plan(self, req: PlanRequest, image: np.ndarray) -> PlanResponse:
-        """Plan one request; it runs in the next batched policy call. A call that fails (the policy
-        raises) leaves the session as it was."""
+    def plan(self, req: PlanRequest, image: np.ndarray, frames: list[np.ndarray] | None = None) -> PlanResponse:
+        """Plan one request; it runs in the next batched policy call. ``frames``: the observations after
+        each action executed since the session's previous call except the last (``image``), oldest
+        first. A call that fails (bad frame count, the policy raises) leaves the session as it was."""
         image = exact_erp(image)  # W = 2H +- 1 is accepted and resized to exactly 2:1
-        item = _Pending(req, image, resize(image, *self.history_size), time.monotonic())
+        stored_frames = [resize(f, *self.history_size) for f in (frames or ())]
+        item = _Pending(req, image, resize(image, *self.history_size), time.monotonic(), frames=stored_frames)
         with self._cond:
             self._queue.append(item)
             self._cond.notify_all()  # a leader waiting for its batch to fill sees this one
@@ -259,14 +295,20 @@ class PlanService:
     def _run_batch(self, batch: list[_Pending], closed: str, waited: float, left: int) -> None:
         ready: list[tuple[_Pending, Session, PolicyInput]] = []
         for p in batch:
-            try:
-                sess = self._session_for(p.req)  # against the state the previous batch committed
+            try:  # against the state the previous batch committed
+                sess, warning = self._session_for(p.req, len(p.frames))
             except ProtocolError as exc:  # this request's inputs are bad: it alone is refused
                 p.error = exc
                 continue
+            p.warnings = [warning] if warning else []
             # the call works on a copy of the history (frame references, no pixel copies)
             history = ListHistory(list(sess.history.frames), sess.history.offset)
-            history.append(p.stored, keep=self.keep)
+            if not p.req.reset and p.req.step == sess.step and history.frames:
+                history.frames[-1] = p.stored  # nothing executed since: the newer view of the same step
+            else:
+                for f in p.frames:
+                    history.append(f, keep=self.keep)
+                history.append(p.stored, keep=self.keep)
             inp = PolicyInput(instruction=sess.instruction, step=p.req.step, observation=p.image,
                               history=history, episode_id=sess.episode.episode_id, state=None)
             ready.append((p, sess, inp))
@@ -289,7 +331,7 @@ class PlanService:
                 done.append((p, plan, latency, call))
         for p, plan, latency, call in done:
             try:
-                p.response = self._response(p.req, plan, latency, call)
+                p.response = self._response(p.req, plan, latency, call, p.warnings)
             except Exception as exc:  # noqa: BLE001 - e.g. a plan that breaks the wire format: this request only
                 p.error = exc
 
@@ -323,9 +365,11 @@ class PlanService:
                 out.append((exc, time.perf_counter() - t0))
         return out
 
-    def _response(self, req: PlanRequest, plan: Any, latency: float, call: int) -> PlanResponse:
+    def _response(self, req: PlanRequest, plan: Any, latency: float, call: int,
+                  warnings: list[str] | None = None) -> PlanResponse:
         u = [float(x) for x in np.asarray(plan.uncertainty, dtype=np.float64)]
         e = truncate_at_stop(plan.actions, self.strategy.select(u, key=(req.session, call)))
         wire_u = [min(x, MAX_WIRE_UNCERTAINTY) if not math.isnan(x) else MAX_WIRE_UNCERTAINTY for x in u]
         return PlanResponse(actions=list(plan.actions), uncertainty=wire_u, execute=int(e),
-                            latency_s=float(latency), model=self.model_id, session=req.session)
+                            latency_s=float(latency), model=self.model_id, session=req.session,
+                            warnings=list(warnings) if warnings else None)

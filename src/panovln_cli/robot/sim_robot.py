@@ -53,6 +53,20 @@ class SimRobot:
         finally:
             self.sim.set_state(saved)
 
+    def capture_after_each(self, remaining: list[str]) -> list[np.ndarray]:
+        """The ERPs after each action of ``remaining`` (--async: the request's ``frames`` for the actions
+        still to run, then its image); the robot's own state is left as it was."""
+        saved = self.sim.get_state()
+        out = []
+        try:
+            for a in remaining:
+                if a != "stop":
+                    self.sim.step(ACTION_IDS[a])
+                out.append(self.sim.render_erp(self.erp_height, depth=False).rgb)
+            return out
+        finally:
+            self.sim.set_state(saved)
+
     def pose(self) -> tuple[list[float], float]:
         st = self.sim.get_state()
         return [float(v) for v in st.position], float(st.heading)

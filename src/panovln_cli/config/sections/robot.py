@@ -22,6 +22,7 @@ WATCHDOG_REACTION_S = 0.5  # stale odometry / exceeded step time / exception -> 
 # robot server
 SERVER_HISTORY_FRAMES = 100  # latest frames kept per session (the history rule samples from them)
 MAX_PIXELS = 4096 * 2048  # per image: a 4096x2048 panorama (the policy uses 960x480, the camera 1920x960)
+MAX_FRAMES_PER_CALL = 32  # 'frames' parts per /v1/plan call: E - 1 <= H - 1 = 17 with the paper's horizon
 DEFAULT_PORT = 8765
 # camera (Insta360 X-series UVC mode)
 CAMERA_SIZE = (1920, 960)
@@ -36,6 +37,9 @@ class RobotConfig(Section):
     max_request_mb: float = Field(8.0, gt=0)
     max_pixels: int = Field(MAX_PIXELS, ge=1, description="decoded pixels per image (W x H), checked from the "
                             "JPEG header before decoding; larger images are refused with 413")
+    max_frames_per_call: int = Field(MAX_FRAMES_PER_CALL, ge=0, le=1024, description="most 'frames' parts "
+                                     "(observations between two calls) in one /v1/plan request; more are refused "
+                                     "with 422 (0: refuse any)")
     session_history: int = Field(SERVER_HISTORY_FRAMES, ge=1, description="frames kept per session")
     max_sessions: int = Field(32, ge=1, description="least recently used sessions beyond this are dropped")
     max_batch: int = Field(8, ge=1, le=256, description="most concurrent sessions' requests run as one batched "
