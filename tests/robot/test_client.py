@@ -160,8 +160,10 @@ def test_wide_camera_frames_are_shrunk_to_the_policy_size_before_sending(tmp_pat
 
             return np.zeros((960, 1920, 3), np.uint8)
 
-    cfg = _cfg("robot.max_calls=1")
-    pol = ScriptedPolicy([[F] * 18], 0.3)
-    with LiveServer(create_app(pol, cfg)) as srv:
-        run_trial(WideRobot(0.001), cfg, "go", tmp_path, server_url=srv.url)
-    assert pol.inputs[0].observation.shape == (480, 960, 3)
+    for extra, shape in ((["policy.geometry.encoder=none"], (480, 960, 3)),  # the policy's ERP size
+                         ([], (518, 1036, 3))):  # the paper's PanoVGGT input: the encoder gets camera pixels
+        cfg = _cfg("robot.max_calls=1", *extra)
+        pol = ScriptedPolicy([[F] * 18], 0.3)
+        with LiveServer(create_app(pol, cfg)) as srv:
+            run_trial(WideRobot(0.001), cfg, "go", tmp_path / str(shape[1]), server_url=srv.url)
+        assert pol.inputs[0].observation.shape == shape

@@ -271,6 +271,17 @@ class TrialRunner:
         return [self._encode(self.robot.capture())] * len(remaining)  # encoded once
 
 
+def send_width_for(cfg: Any) -> int | None:
+    """``robot.send_width``, raised to the width the policy wants its current panorama at (an RGB
+    geometry encoder's input, PanoVGGT 1036x518): the encoder then gets the camera's pixels, not an
+    upsampled 960-wide frame. ``None`` (send as captured) stays ``None``."""
+    from ..policy.inputs import current_render_size
+
+    w = cfg.robot.send_width
+    size = current_render_size(cfg.policy)
+    return max(int(w), int(size[0])) if w is not None and size else w
+
+
 def run_trial(robot: Robot, cfg: Any, instruction: str, out_dir: str | Path, *, setting: str | None = None,
               asynchronous: bool | None = None, judge: Judge | None = None, server_url: str | None = None,
               token: str | None = None, start_fields: dict | None = None, name: str = "TRIAL.jsonl",
@@ -280,7 +291,7 @@ def run_trial(robot: Robot, cfg: Any, instruction: str, out_dir: str | Path, *, 
     rc = cfg.robot
     settings = TrialSettings(instruction=instruction, setting=setting or rc.setting, max_calls=rc.max_calls,
                              trial_timeout_s=rc.trial_timeout_s, jpeg_quality=rc.jpeg_quality,
-                             send_width=rc.send_width,
+                             send_width=send_width_for(cfg),
                              asynchronous=rc.asynchronous if asynchronous is None else asynchronous,
                              async_min_tail=rc.async_min_tail)
     own = client is None

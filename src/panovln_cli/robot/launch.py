@@ -125,7 +125,10 @@ def run_sim_trial(cfg: Any, episode_id: str, out: str | Path, *, instruction: st
     _check_rerun(rerun)
     episode, scenes_dir = find_episode(cfg, episode_id)
     sim = build_simulator(cfg, scenes_dir)
-    robot = SimRobot(sim, cfg, episode)
+    from ..policy.inputs import current_render_size, render_height
+
+    # rendered at the size the policy wants (an RGB geometry encoder's input), as evaluation renders
+    robot = SimRobot(sim, cfg, episode, erp_height=render_height(cfg.sim.erp_height, current_render_size(cfg.policy)))
     recording = None
     try:
         instruction = instruction or episode.instruction_text

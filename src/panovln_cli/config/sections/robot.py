@@ -53,7 +53,8 @@ class RobotConfig(Section):
     trial_timeout_s: float = Field(600.0, gt=0)
     jpeg_quality: int = Field(90, ge=1, le=100)
     send_width: int | None = Field(960, ge=16, description="client shrinks wider ERPs to this width (x W/2) "
-                                   "before sending; the policy's current ERP is 960x480 (Appendix A); None: as is")
+                                   "before sending; the policy's current ERP is 960x480 (Appendix A), raised to an RGB "
+                                   "geometry encoder's input width (PanoVGGT 1036) when one is on; None: as is")
     asynchronous: bool = False
     async_min_tail: int = Field(1, ge=1, description="--async: request while at least this many actions remain")
     setting: str | None = None
