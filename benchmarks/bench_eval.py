@@ -37,7 +37,7 @@ def _run(loaded, out: Path):
     t0 = time.perf_counter()
     res = evaluate(loaded, out)
     dt = time.perf_counter() - t0
-    from panovln_cli.evaluation.records import read_records
+    from panovln_cli.rundir import read_records
 
     recs = list(read_records(out).values())
     steps = sum(len(r["actions"]) for r in recs)
@@ -64,7 +64,7 @@ def policy_batch(args) -> int:
     import statistics
 
     from panovln_cli.config import load_config
-    from panovln_cli.evaluation.records import read_records
+    from panovln_cli.rundir import read_records
 
     sizes = sorted({1, *_batches(args.policy_batch)})
     base = ["policy.name=panovln", f"policy.checkpoint={args.checkpoint}", "cge.strategy=cge", "eval.fsync=false",

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from panovln_cli.config import load_config
-from panovln_cli.runs import prepare_run_dir
+from panovln_cli.rundir import prepare_run_dir
 
 REPO = Path(__file__).resolve().parents[1]
 

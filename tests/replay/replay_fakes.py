@@ -172,7 +172,7 @@ def make_record(
 def make_run(path: Path, records=None, *, overrides=(), summary=None, version=None) -> Path:
     """Write a run directory (config.resolved.yaml, meta.json, episodes.jsonl, summary.json)."""
     from panovln_cli.config import load_config
-    from panovln_cli.runs import prepare_run_dir
+    from panovln_cli.rundir import prepare_run_dir
 
     loaded = load_config(None, list(overrides))
     prepare_run_dir(path, loaded, command=["panovln", "eval", "(test)"])

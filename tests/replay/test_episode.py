@@ -3,12 +3,12 @@ from replay_fakes import FakeSim, assert_not_blank, make_record, make_run, read_
 
 from panovln_cli.errors import DataError
 from panovln_cli.replay.episode import choose_markers, replay_episode
-from panovln_cli.replay.records import _parse_record
+from panovln_cli.rundir import parse_record
 from panovln_cli.replay.video import count_frames
 
 
 def test_choose_markers_spreads_over_calls():
-    rec = _parse_record(make_record(), "t")
+    rec = parse_record(make_record(), "t")
     idx = choose_markers(rec, 4)
     assert idx[0] == 0 and idx[-1] == len(rec.positions) - 1 and len(idx) == 4
     call_steps = {p["step"] for p in rec.plans} | {len(rec.positions) - 1}

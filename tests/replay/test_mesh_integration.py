@@ -32,7 +32,7 @@ def _eval_record(sim, cfg, scene_id, start, goal, heading=0.0):
 
 def _run_dir(tmp_path, loaded, rec):
     from panovln_cli.io import dumps
-    from panovln_cli.runs import prepare_run_dir
+    from panovln_cli.rundir import prepare_run_dir
 
     run = prepare_run_dir(tmp_path / "run", loaded)
     (run / "episodes.jsonl").write_text(dumps(rec) + "\n")

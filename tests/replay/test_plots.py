@@ -6,7 +6,7 @@ from replay_fakes import assert_not_blank, make_plot_runs, make_record, make_run
 
 from panovln_cli.errors import DataError
 from panovln_cli.replay.plots import data_source_and_size, make_plot
-from panovln_cli.replay.records import RunDir
+from panovln_cli.rundir import RunDir
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
 from replay_fakes import FakeSim, assert_not_blank, colour_near, is_blue, make_record, read_png
 
-from panovln_cli.replay.records import _parse_record
+from panovln_cli.rundir import parse_record
 from panovln_cli.replay.strip import metrics_line, render_case, render_strip
 
 
@@ -12,7 +12,7 @@ def _panos(n=4):
 
 
 def test_strip_png(tmp_path):
-    rec = _parse_record(make_record(), "t")
+    rec = parse_record(make_record(), "t")
     p = render_strip(
         tmp_path / "s.png",
         _panos(),
@@ -31,7 +31,7 @@ def test_strip_png(tmp_path):
 
 
 def test_case_png_map_and_panoramas(tmp_path):
-    rec = _parse_record(make_record(), "t")
+    rec = parse_record(make_record(), "t")
     marks = [(k + 1, rec.positions[i]) for k, i in enumerate([0, 12, 30, 42])]
     res = render_case(
         tmp_path / "c.png",

@@ -2,12 +2,12 @@ import numpy as np
 from replay_fakes import FakeSim, assert_not_blank, colour_near, is_blue, is_green, make_record, read_png
 
 from panovln_cli.replay import style
-from panovln_cli.replay.records import _parse_record
+from panovln_cli.rundir import parse_record
 from panovln_cli.replay.topdown import MapRaster, choose_view, render_topdown
 
 
 def _setup():
-    rec = _parse_record(make_record(), "t")
+    rec = parse_record(make_record(), "t")
     return rec, FakeSim().topdown_map()
 
 

@@ -2,7 +2,7 @@ import numpy as np
 from replay_fakes import FakeSim, is_blue, make_record
 
 from panovln_cli.replay.poses import record_states
-from panovln_cli.replay.records import _parse_record
+from panovln_cli.rundir import parse_record
 from panovln_cli.replay.topdown import MapRaster
 from panovln_cli.replay.video import annotate_band, count_frames, frame_size, write_episode_video
 
@@ -27,7 +27,7 @@ def test_frame_size_multiple_of_16():
 
 
 def test_mp4_frame_count_and_content(tmp_path):
-    rec = _parse_record(make_record(), "t")
+    rec = parse_record(make_record(), "t")
     sim = FakeSim()
     states = record_states(rec)
     raster = MapRaster(
@@ -57,7 +57,7 @@ def test_mp4_frame_count_and_content(tmp_path):
 
 
 def test_band_shows_plan_cells():
-    rec = _parse_record(make_record(), "t")
+    rec = parse_record(make_record(), "t")
     band = annotate_band(480, 160, rec, 8, "CGE", 1.0)
     assert band.shape == (160, 480, 3)
     # the executed prefix cells are shaded light blue, the rest of the band is near white

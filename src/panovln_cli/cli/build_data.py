@@ -95,7 +95,7 @@ def run_routes(loaded: Any, out: str | None) -> None:
                            [[res["episodes"], res["kept"], res["rejected"]]]))
         return
     from ..routes.dataset import build_dataset, data_config_hash
-    from ..runs import prepare_run_dir
+    from ..rundir import prepare_run_dir
 
     _note_replaced_dataset(dest, data_config_hash(cfg))
     prepare_run_dir(dest, loaded)

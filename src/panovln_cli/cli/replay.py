@@ -264,7 +264,7 @@ def replay(
 def _html_report(inputs: tuple[str, ...], episodes: str | None, video: bool, scenes_dir: str | None,
                  rc: object, out: str | None) -> None:
     from ..console import plain, progress
-    from ..replay.records import RunDir
+    from ..rundir import RunDir
     from ..replay.report import build_report, parse_episode_bound
 
     if len(inputs) != 1:

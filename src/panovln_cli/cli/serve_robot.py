@@ -123,7 +123,7 @@ def serve_robot(mode, policy, checkpoint, host, port, server_url, instruction, s
         return
 
     from ..robot.launch import check_out_dir, run_go2_trial, run_sim_trial
-    from ..runs import prepare_run_dir
+    from ..rundir import prepare_run_dir
 
     if rerun:
         from ..replay.rerun_log import import_rerun

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .. import errors as _errors
 from ..errors import PanovlnError, SimulatorError
-from .records import record_files
+from ..rundir import record_files
 
 ERROR_FILE = ".rank-{rank}.error.json"
 

@@ -18,29 +18,27 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from ..config import LoadedConfig, config_to_yaml
-from ..errors import ConfigError, DataError, MissingDependencyError
+from ..errors import DataError, MissingDependencyError
 from ..io import JsonlAppender, atomic_write_json, atomic_write_text
 from ..metrics.nav import RunSummary, summarize
-from .distributed import detect_world, spawn_workers
-from .records import (
+from ..rundir import (
     EPISODES_FILE,
+    META_FILE,
     SUMMARY_FILE,
+    check_resumable,
     ordered,
+    prepare_run_dir,
     rank_file,
     read_records,
     remove_rank_files,
     write_merged,
 )
+from .distributed import detect_world, spawn_workers
 from .sharding import check_unique_ids, pending, shard_episodes
 
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]
-# config keys that may change between a run and its resumption (they do not change results)
-RESUME_FREE_KEYS = ("eval.workers", "eval.batch", "eval.tracker", "eval.tracker_project", "sim.scene_cache", "bench.episodes", "sim.threads", "eval.fsync", "policy.device")
-RESUME_FREE_SECTIONS = ("train", "data", "robot", "replay", "geometry_pretrain")  # evaluation never reads them
 CURRENT_CONFIG = ".config.workers.yaml"  # the config local workers load (this invocation's)
 BATCH_SCENE_CACHE = 3  # scenes a batched run keeps loaded (episodes in flight run in scene order)
 SYNTHETIC_WAIT_S = 3600.0  # ranks > 0 wait this long for rank 0 to build the synthetic benchmark
@@ -135,41 +133,6 @@ def build_runner(cfg: Any, scenes_dir: str | None) -> Any:
     return EpisodeRunner(build_simulator(cfg, scenes_dir), policy, make_strategy(cfg.cge), cfg)
 
 
-# ---- run directory ------------------------------------------------------------------------------
-
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
-def check_resumable(run_dir: Path, cfg: Any) -> None:
-    """Refuse to mix episodes of another configuration into an existing run directory."""
-    old_path = run_dir / "config.resolved.yaml"
-    if not old_path.exists() or not any(run_dir.glob("episodes*.jsonl")):
-        return
-    try:
-        old = _flat(yaml.safe_load(old_path.read_text()) or {})
-    except yaml.YAMLError as exc:
-        raise DataError(f"cannot read the existing run config: {exc}", where=str(old_path)) from exc
-    new = _flat(yaml.safe_load(config_to_yaml(cfg)))
-    defaults = _flat(yaml.safe_load(config_to_yaml(type(cfg)())))
-    diff = sorted(k for k in set(old) | set(new)
-                  if k not in RESUME_FREE_KEYS and old.get(k) != new.get(k) and k not in ("name", "description")
-                  and k.split(".")[0] not in RESUME_FREE_SECTIONS
-                  # a key a newer panovln added (absent from the old file) at its default changes nothing
-                  and not (k not in old and k in defaults and new.get(k) == defaults[k]))
-    if diff:
-        shown = ", ".join(f"{k}: {old.get(k)!r} -> {new.get(k)!r}" for k in diff[:6])
-        raise ConfigError(f"--out {run_dir} holds a run with a different configuration ({shown}"
-                          f"{' …' if len(diff) > 6 else ''})", where=str(old_path),
-                          fix="use a new --out directory, or the same settings to resume that run")
-
-
 def finalize(run_dir: Path, episodes: Sequence[Any], *, cleanup: bool) -> RunSummary | None:
     """Merge the records in episode order and write summary.json once every episode is done."""
     ids = [str(ep.episode_id) for ep in episodes]
@@ -216,7 +179,6 @@ def _open_tracker(cfg: Any, run_dir: Path) -> Any:
 def evaluate(loaded: LoadedConfig, out: str | Path, *, progress: Progress | None = None,
              command: list[str] | None = None, environ: dict | None = None,
              data_progress: Progress | None = None) -> EvalResult:
-    from ..runs import prepare_run_dir
     from ..tracking import require_tracker
 
     cfg = loaded.config
@@ -225,7 +187,7 @@ def evaluate(loaded: LoadedConfig, out: str | Path, *, progress: Progress | None
     require_tracker(cfg.eval.tracker, "eval")  # before the benchmark is built or a model loaded
     episodes, scenes_dir = load_benchmark(cfg, progress=data_progress, build=rank == 0)
     check_resumable(run_dir, cfg)
-    if rank == 0 and not (run_dir / "meta.json").exists():
+    if rank == 0 and not (run_dir / META_FILE).exists():
         prepare_run_dir(run_dir, loaded, command=command)
     run_dir.mkdir(parents=True, exist_ok=True)
 

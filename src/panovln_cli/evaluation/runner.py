@@ -20,7 +20,7 @@ from ..cge import ExecutionStrategy, truncate_at_stop
 from ..metrics.nav import episode_metrics
 from ..policy.actions import STOP
 from ..policy.base import Policy, PolicyInput, policy_render_height
-from .records import make_record
+from ..rundir import make_record
 
 EMPTY_FRAME = np.zeros((0, 0, 3), dtype=np.uint8)  # observation of policies that do not look
 

@@ -32,13 +32,14 @@ from typing import Any, Literal
 import numpy as np
 
 from ..config.sections.eval import SUCCESS_DISTANCE_M
+from ..rundir.records import METRIC_FIELDS
 
 DtwMethod = Literal["exact", "fastdtw"]
 FASTDTW_RADIUS = 1  # VLN-CE's default
 # keys of one ``runs`` entry of DESIGN §4.5, in order (summary.json has exactly these)
 SUMMARY_KEYS = ("run", "episodes", "invalid", "NE", "OS", "SR", "SPL", "nDTW", "SDTW", "PL", "steps",
                 "calls")
-EPISODE_METRIC_KEYS = ("ne", "os", "success", "spl", "ndtw", "sdtw", "path_length", "steps", "calls")
+EPISODE_METRIC_KEYS = METRIC_FIELDS  # the per-episode metrics of a record (DESIGN §4.2)
 
 
 def _points(a: Any) -> np.ndarray:

@@ -50,7 +50,7 @@ def strategy_label(cfg: dict) -> str:
 
 
 def _records(path: Path) -> tuple[list[dict], Path]:
-    from ..evaluation.records import read_records, validate_record
+    from ..rundir import read_records, validate_record
 
     if path.is_file():
         recs = [validate_record(r, f"{path}:{i}") for i, r in enumerate(read_jsonl(path), 1)]

@@ -307,7 +307,7 @@ def _from_run(
 ) -> tuple[np.ndarray, str, str]:
     from .episode import open_simulator
     from .poses import record_states
-    from .records import RunDir
+    from ..rundir import RunDir
 
     if episode is None:
         raise ConfigError("--attention with a RUN needs --episode (and optionally --step)", where="--episode")

@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import DataError, PanovlnError
 from ..sim.base import Simulator
 from .poses import record_states
-from .records import EpisodeRecord, RunDir
+from ..rundir import EpisodeRecord, RunDir
 
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import DataError
 from . import style
-from .records import RunDir
+from ..rundir import RunDir
 
 PLOTS = ("uncertainty", "horizon", "data-scale", "turns")
 OBS_COLORS = {"erp": style.ERP_COLOR, "perspective": style.PERSPECTIVE_COLOR}

@@ -18,7 +18,7 @@ import numpy as np
 from ..erp import quat_to_heading
 from ..policy.actions import LEFT, RIGHT, TURN_ANGLE_DEG
 from ..sim.base import AgentState
-from .records import EpisodeRecord
+from ..rundir import EpisodeRecord
 
 log = logging.getLogger(__name__)
 

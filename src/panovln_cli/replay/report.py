@@ -24,7 +24,7 @@ from typing import Any
 from ..errors import ConfigError, DataError, PanovlnError
 from . import report_html
 from .episode import _run_replay_cfg, _safe_name, open_simulator, replay_episode
-from .records import EpisodeRecord, RunDir
+from ..rundir import EpisodeRecord, RunDir
 
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import MissingDependencyError
 from ..policy.actions import ACTIONS
-from .records import EpisodeRecord
+from ..rundir import EpisodeRecord
 
 _GLYPH = {"forward": "F", "left": "L", "right": "R", "stop": "S"}
 _GLYPH_RGB = {

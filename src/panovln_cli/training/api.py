@@ -144,7 +144,7 @@ def train_once(cfg: Any, out: Path, dist: DistInfo, dataset: Any, *, policy: Any
 def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress: Progress | None = None,
                  command: list[str] | None = None, announce: Callable[[str], None] | None = None):
     """Train per ``loaded.config``; returns the last phase's :class:`~.trainer.TrainResult`."""
-    from ..runs import prepare_run_dir
+    from ..rundir import prepare_run_dir
     from .trainer import plan_batches, seed_everything
 
     cfg = loaded.config

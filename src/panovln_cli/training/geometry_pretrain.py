@@ -18,7 +18,7 @@ then the policy freezes it as the paper freezes PanoVGGT (§3.4):
 
 Output (``OUT`` = ``--out`` or ``geometry_pretrain.out``)::
 
-    config.resolved.yaml, meta.json       the run (runs.prepare_run_dir)
+    config.resolved.yaml, meta.json       the run (rundir.prepare_run_dir)
     data/{train,val_dev}.npz              the rendered pairs (reused when their key matches)
     checkpoint.pt                         model + optimizer + step every save_every steps (resume)
     panovggt-tiny-depth.safetensors       ``aggregator.*`` (what panovggt_loader reads) + ``depth_head.*``
@@ -304,7 +304,7 @@ def run_geometry_pretrain(loaded: Any, out: str | Path | None = None, *, resume:
     """Render (or reuse) the pairs, train, save the encoder and measure it on val_dev (``metrics.json``)."""
     import torch
 
-    from ..runs import prepare_run_dir
+    from ..rundir import prepare_run_dir
 
     cfg = getattr(loaded, "config", loaded)
     gp = cfg.geometry_pretrain

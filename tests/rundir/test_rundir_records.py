@@ -1,4 +1,4 @@
-"""evaluation/records.py: a corrupt episode record is one clear DataError, never NaN metrics."""
+"""rundir/records.py: a corrupt episode record is one clear DataError, never NaN metrics."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import pytest
 
 from panovln_cli.errors import DataError
-from panovln_cli.evaluation.records import validate_record
+from panovln_cli.rundir import validate_record
 
 
 def _rec(**kw):
@@ -34,3 +34,14 @@ def test_non_finite_or_malformed_traces_name_the_line(bad):
     with pytest.raises(DataError) as e:
         validate_record(_rec(**bad), "RUN/episodes.jsonl:7")
     assert e.value.where == "RUN/episodes.jsonl:7" and e.value.fix
+
+
+def test_one_plan_schema_for_every_reader():
+    """DESIGN §4.2: a plan is {step, actions, uncertainty, executed, latency_s}; the replay's view checks it."""
+    from panovln_cli.rundir import PLAN_FIELDS, parse_record
+
+    assert PLAN_FIELDS == ("step", "actions", "uncertainty", "executed", "latency_s")
+    plan = {"step": 0, "actions": ["forward"], "uncertainty": [0.1], "executed": 1, "latency_s": 0.01}
+    assert parse_record(_rec(plans=[plan]), "x:1").plans == [plan]
+    with pytest.raises(DataError, match="latency_s"):
+        parse_record(_rec(plans=[{k: v for k, v in plan.items() if k != "latency_s"}]), "x:1")

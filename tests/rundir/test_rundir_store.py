@@ -4,7 +4,7 @@ import pytest
 from replay_fakes import make_record, make_run
 
 from panovln_cli.errors import DataError
-from panovln_cli.replay.records import RunDir
+from panovln_cli.rundir import RunDir
 
 
 def test_open_and_find_episode(tmp_path):
