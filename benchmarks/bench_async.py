@@ -73,11 +73,12 @@ def main() -> None:
     from panovln_cli.config import load_config
     from panovln_cli.evaluation.evaluate import build_policy, build_simulator, load_benchmark
     from panovln_cli.io import read_jsonl
-    from panovln_cli.metrics.realworld import load_trial, mean_of, stationary_intervals
+    from panovln_cli.metrics.realworld import load_trial, mean_of
     from panovln_cli.robot.client import run_trial
     from panovln_cli.robot.server import create_app
     from panovln_cli.robot.sim_robot import SimRobot
     from panovln_cli.robot.tracked_policy import SimTrackedPolicy
+    from panovln_cli.trial_log import stationary_intervals
 
     root = a.synthetic_dir or tempfile.mkdtemp(prefix="bench-async-")
     sets = [f"bench.synthetic_dir={root}", "bench.houses_train=1", "bench.houses_val_unseen=1",

@@ -13,9 +13,9 @@ from panovln_cli.metrics.realworld import (
     mean_of,
     per_setting,
     realworld_json,
-    stationary_intervals,
     trial_metrics,
 )
+from panovln_cli.trial_log import stationary_intervals
 
 # 20 s trial: call 0 waits 1.5 s, moves 2 m in 4 s; call 1 waits 0.5 s (no pause > 1 s after the
 # previous motion? 6.0 -> 6.8 = 0.8 s stationary), moves 1 m; then stands 2 s still before end.

@@ -3,7 +3,8 @@ import pytest
 from replay_fakes import assert_not_blank, is_blue, make_trial, read_png
 
 from panovln_cli.errors import DataError
-from panovln_cli.replay.trial import parse_trial, plane_axes, render_trial
+from panovln_cli.replay.trial import plane_axes, render_trial
+from panovln_cli.trial_log import parse_trial
 
 
 def test_trial_figure_and_timeline(tmp_path):

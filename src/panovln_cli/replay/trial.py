@@ -1,7 +1,8 @@
 """Robot trial replay (DESIGN §4.4): a timeline of policy requests → responses (waits), motion
 segments and the stationary gaps (pauses > 1 s in red), next to the odometry path.
 
-The metrics in the title are those of ``panovln metrics --realworld`` (``metrics/realworld.py``).
+The metrics in the title are those of ``panovln metrics --realworld`` (``metrics/realworld.py``), over
+the same parsed timeline (``trial_log.parse_trial``).
 A ``request`` event may carry ``"frame"``: the observation sent with it (an image path relative
 to the trial log's folder); then up to ``markers`` of them are shown in a row, numbered like the
 markers placed on the odometry path at the pose of their request (the real-world case figure).
@@ -12,15 +13,13 @@ y / z varies least over the trial (y for habitat-style simulated robots, z for G
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
 from ..errors import DataError
-from ..io import read_jsonl
+from ..trial_log import TrialTimeline, parse_trial, read_trial
 from . import style
 
 Frame = Literal["auto", "y-up", "z-up"]
@@ -28,92 +27,6 @@ WAIT_COLOR = "#e67e22"
 MOTION_COLOR = style.hexcolor(style.EXECUTED_RGB)
 PAUSE_COLOR = "#d62728"
 GAP_COLOR = "#c8c8c8"
-
-
-@dataclass
-class TrialTimeline:
-    t0: float
-    t1: float
-    calls: list[tuple[Any, float, float | None, float | None, int | None]] = field(default_factory=list)
-    motions: list[tuple[float, float]] = field(default_factory=list)
-    gaps: list[tuple[float, float]] = field(default_factory=list)
-    poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    pose_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    yaws: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    start: dict = field(default_factory=dict)
-    end: dict = field(default_factory=dict)
-    frames: list[tuple[Any, float, str]] = field(default_factory=list)  # (call, t_request, image path)
-
-
-def _t(ev: dict, where: str) -> float:
-    try:
-        t = float(ev["t"])
-    except (KeyError, TypeError, ValueError):
-        raise DataError(
-            f"trial event {ev.get('event')!r} has no numeric 't'",
-            where=where,
-            fix="every trial event needs 't' (seconds from trial start)",
-        ) from None
-    return t
-
-
-def parse_trial(events: list[dict], where: str = "") -> TrialTimeline:
-    """Calls (call, t_request, t_response, latency, executed), motion segments, stationary gaps, poses."""
-    starts = [e for e in events if e.get("event") == "start"]
-    if not starts:
-        raise DataError(
-            "trial log has no 'start' event",
-            where=where,
-            fix="pass a TRIAL.jsonl written by 'panovln serve-robot' (DESIGN §4.4)",
-        )
-    t0 = _t(starts[0], where)
-    ends = [e for e in events if e.get("event") == "end"]
-    t1 = _t(ends[-1], where) if ends else max(_t(e, where) for e in events)
-    tl = TrialTimeline(t0, t1, start=starts[0], end=ends[-1] if ends else {})
-    req: dict[Any, int] = {}
-    n_req = 0
-    moving = None
-    pts, ts, yaws = [], [], []
-    for e in events:
-        kind = e.get("event")
-        if kind == "request":
-            k = e.get("call", n_req)
-            n_req += 1
-            req[k] = len(tl.calls)
-            tl.calls.append((k, _t(e, where), None, None, None))
-            if e.get("frame"):
-                tl.frames.append((k, _t(e, where), str(e["frame"])))
-        elif kind == "response":
-            k = e.get("call")
-            i = req.get(k, len(tl.calls) - 1)
-            if 0 <= i < len(tl.calls):
-                c = tl.calls[i]
-                tl.calls[i] = (c[0], c[1], _t(e, where), e.get("latency_s"), e.get("executed"))
-        elif kind == "motion_start" and moving is None:
-            moving = _t(e, where)
-        elif kind == "motion_end" and moving is not None:
-            tl.motions.append((moving, _t(e, where)))
-            moving = None
-        elif kind == "pose":
-            p = e.get("position")
-            if not isinstance(p, (list, tuple)) or len(p) != 3:
-                raise DataError("a 'pose' event needs 'position': [x, y, z]", where=where)
-            pts.append([float(v) for v in p])
-            ts.append(_t(e, where))
-            yaws.append(float(e.get("yaw", math.nan)))
-    if moving is not None:
-        tl.motions.append((moving, t1))
-    cursor = t0
-    for a, b in sorted(tl.motions):
-        if a > cursor:
-            tl.gaps.append((cursor, a))
-        cursor = max(cursor, b)
-    if t1 > cursor:
-        tl.gaps.append((cursor, t1))
-    tl.poses = np.asarray(pts, dtype=np.float64).reshape(-1, 3)
-    tl.pose_t = np.asarray(ts, dtype=np.float64)
-    tl.yaws = np.asarray(yaws, dtype=np.float64)
-    return tl
 
 
 def plane_axes(poses: np.ndarray, frame: Frame = "auto") -> tuple[int, int, str]:
@@ -163,18 +76,11 @@ def render_trial(
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from ..metrics.realworld import PAUSE_THRESHOLD_S, trial_metrics
+    from ..metrics.realworld import PAUSE_THRESHOLD_S, timeline_metrics
 
     trial = Path(trial)
-    if not trial.is_file():
-        raise DataError(f"trial log not found: {trial}", where=str(trial), fix="pass a TRIAL.jsonl file")
-    events = list(read_jsonl(trial))
-    if not events:
-        raise DataError(
-            "trial log is empty", where=str(trial), fix="pass a TRIAL.jsonl written by serve-robot"
-        )
-    m = trial_metrics(events, str(trial))
-    tl = parse_trial(events, str(trial))
+    tl = parse_trial(read_trial(trial), str(trial))
+    m = timeline_metrics(tl, str(trial))
 
     shots = _load_frames(tl, trial.parent, markers)
     strip_h = 2.2 if shots else 0.0

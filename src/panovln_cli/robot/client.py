@@ -28,9 +28,10 @@ from typing import Any
 
 from ..erp import resize
 from ..errors import PanovlnError, RobotError, ServerError
+from ..trial_log import TrialLog
+from .base import Robot
 from .plan_client import PlanClient, PlanReply
 from .protocol import encode_jpeg
-from .trial_log import Robot, TrialLog
 
 log = logging.getLogger(__name__)
 Judge = Callable[["TrialResult"], "tuple[bool | None, float | None]"]
