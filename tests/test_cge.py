@@ -1,6 +1,4 @@
-import math
 
-import numpy as np
 import pytest
 
 from panovln_cli import cge
@@ -11,15 +9,6 @@ def test_paper_defaults():
     cfg = CgeConfig()
     assert cfg.budget == 1.2 and cfg.min_execution == 4 and cfg.strategy == "cge"
     assert cge.CGE_BUDGET == 1.2 and cge.CGE_MIN_EXECUTION == 4
-
-
-def test_uncertainty_is_neg_log_normalised_over_four_actions():
-    logits = np.array([[0.0, 1.0, 2.0, 3.0], [5.0, 5.0, 5.0, 5.0]])
-    q = cge.normalise_over_actions(logits)
-    assert np.allclose(q.sum(1), 1.0)
-    u = cge.action_uncertainty(q, [3, 0])
-    expected0 = -(3.0 - math.log(sum(math.exp(z) for z in (0, 1, 2, 3))))
-    assert np.isclose(u[0], expected0) and np.isclose(u[1], math.log(4))
 
 
 def test_cge_extends_while_within_budget():

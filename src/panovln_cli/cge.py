@@ -14,29 +14,9 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from .config.sections.cge import CGE_BUDGET, CGE_MIN_EXECUTION, CgeConfig
-from .policy.actions import ACTIONS
 
 # U(k) is a float cumulative sum; values within this tolerance of B count as "equal to B".
 BUDGET_TOLERANCE = 1e-9
-
-
-def normalise_over_actions(logits: np.ndarray) -> np.ndarray:
-    """Softmax over the last axis (the 4 actions), numerically stable: q in Eq. 2."""
-    z = np.asarray(logits, dtype=np.float64)
-    z = z - z.max(axis=-1, keepdims=True)
-    e = np.exp(z)
-    return e / e.sum(axis=-1, keepdims=True)
-
-
-def action_uncertainty(q: np.ndarray, chosen: Sequence[int]) -> np.ndarray:
-    """``u_i = -log q_i(â_i)`` for normalised distributions ``q`` (H×4) and chosen ids (H)."""
-    q = np.asarray(q, dtype=np.float64)
-    idx = np.asarray(chosen, dtype=np.int64)
-    if q.ndim != 2 or q.shape[1] != len(ACTIONS) or q.shape[0] != idx.shape[0]:
-        raise ValueError(f"q must be H×{len(ACTIONS)} and chosen length H; got {q.shape}, {idx.shape}")
-    p = q[np.arange(len(idx)), idx]
-    with np.errstate(divide="ignore"):
-        return -np.log(np.clip(p, 0.0, 1.0))
 
 
 def cge_length(uncertainty: Sequence[float], budget: float = CGE_BUDGET,

@@ -1,3 +1,7 @@
+import math
+
+import numpy as np
+
 from panovln_cli.policy import actions as A
 
 
@@ -41,3 +45,12 @@ def test_parse_garbage_is_all_stop():
 def test_pad_with_stop():
     assert A.pad_with_stop([1, 2], 4) == [1, 2, 0, 0]
     assert A.pad_with_stop([1] * 20, 18) == [1] * 18
+
+
+def test_uncertainty_is_neg_log_normalised_over_four_actions():
+    logits = np.array([[0.0, 1.0, 2.0, 3.0], [5.0, 5.0, 5.0, 5.0]])
+    q = A.normalise_over_actions(logits)
+    assert np.allclose(q.sum(1), 1.0)
+    u = A.action_uncertainty(q, [3, 0])
+    expected0 = -(3.0 - math.log(sum(math.exp(z) for z in (0, 1, 2, 3))))
+    assert np.isclose(u[0], expected0) and np.isclose(u[1], math.log(4))

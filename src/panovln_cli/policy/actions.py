@@ -1,9 +1,13 @@
-"""The action vocabulary (VLN-CE ids, DESIGN §3) and robust parsing of model output."""
+"""The action vocabulary (VLN-CE ids, DESIGN §3), robust parsing of model output, and the per-action
+uncertainty (Eq. 2) that the policies report and the execution strategies (``cge.py``) consume."""
 
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+
+import numpy as np
 
 STOP, FORWARD, LEFT, RIGHT = 0, 1, 2, 3
 ACTIONS: tuple[str, ...] = ("stop", "forward", "left", "right")  # index == VLN-CE action id
@@ -93,3 +97,22 @@ def pad_with_stop(ids: list[int], horizon: int) -> list[int]:
     """The next-H expert target: truncate or pad with ``stop`` beyond the trajectory end (§3.2)."""
     out = list(ids[:horizon])
     return out + [STOP] * (horizon - len(out))
+
+
+def normalise_over_actions(logits: np.ndarray) -> np.ndarray:
+    """Softmax over the last axis (the 4 actions), numerically stable: q in Eq. 2."""
+    z = np.asarray(logits, dtype=np.float64)
+    z = z - z.max(axis=-1, keepdims=True)
+    e = np.exp(z)
+    return e / e.sum(axis=-1, keepdims=True)
+
+
+def action_uncertainty(q: np.ndarray, chosen: Sequence[int]) -> np.ndarray:
+    """``u_i = -log q_i(â_i)`` for normalised distributions ``q`` (H×4) and chosen ids (H)."""
+    q = np.asarray(q, dtype=np.float64)
+    idx = np.asarray(chosen, dtype=np.int64)
+    if q.ndim != 2 or q.shape[1] != len(ACTIONS) or q.shape[0] != idx.shape[0]:
+        raise ValueError(f"q must be H×{len(ACTIONS)} and chosen length H; got {q.shape}, {idx.shape}")
+    p = q[np.arange(len(idx)), idx]
+    with np.errstate(divide="ignore"):
+        return -np.log(np.clip(p, 0.0, 1.0))

@@ -12,9 +12,8 @@ from typing import Any, Callable, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
-from ..cge import action_uncertainty
 from ..registry import Registry
-from .actions import ACTION_IDS, ACTIONS
+from .actions import ACTION_IDS, ACTIONS, action_uncertainty
 
 
 class FrameHistory(Protocol):
