@@ -4,6 +4,9 @@
 #
 #   CHECKPOINT=path/to/checkpoint commands/table_cge_ablation.sh [extra panovln eval flags]
 #
+# Every row is the preset tables/cge-ablation/base plus flags: --bench r2r|rxr and the strategy,
+# --fixed K (rows "Fixed: K actions"), --random --set cge.random_max=18 (row "Random: 1-18 actions",
+# seeded per episode and call) or --cge (row "CGE (Ours)", B = 1.2, E_min = 4).
 # Needs habitat-sim (conda install habitat-sim -c conda-forge -c aihabitat), the VLN-CE episodes
 # under data/datasets and the MP3D scenes under data/scene_datasets (DESIGN §4.1). Every run
 # resumes when re-run. Under torchrun / srun launch this script once per rank (each rank takes its
@@ -12,10 +15,19 @@ set -euo pipefail
 OUT=${OUT:-runs/cge-ablation}
 ck=()
 if [[ -n "${CHECKPOINT:-}" ]]; then ck=(--checkpoint "$CHECKPOINT"); fi
+strategy_flags() {  # the execution-strategy flags of one table row
+  case $1 in
+    fixed-*) echo "--fixed ${1#fixed-}" ;;
+    random) echo "--random --set cge.random_max=18" ;;
+    cge) echo "--cge" ;;
+  esac
+}
 runs=()
 for strategy in fixed-1 fixed-6 fixed-12 fixed-18 random cge; do
+  read -r -a flags <<< "$(strategy_flags "$strategy")"
   for bench in r2r rxr; do
-    panovln eval -c "tables/cge-ablation/${bench}-${strategy}" "${ck[@]}" --out "$OUT/${bench}-${strategy}" "$@"
+    panovln eval -c tables/cge-ablation/base --bench "$bench" "${flags[@]}" "${ck[@]}" \
+      --out "$OUT/${bench}-${strategy}" "$@"
     runs+=("$OUT/${bench}-${strategy}")
   done
 done

@@ -10,9 +10,11 @@
 #   commands/table_realworld.sh rehearsal             # CPU: simulated robot on synthetic episodes
 #
 # TRIALS.tsv has one trial per line, "SETTING<TAB>INSTRUCTION" (SETTING: Hallway, Office or Campus);
-# lines starting with # are skipped. Each trial writes OUT/SETTING-K/TRIAL.jsonl (DESIGN §4.4); a
-# trial whose log exists is skipped, so an interrupted session continues with the next pair. At the
-# end of each trial the operator answers success and the final distance to the goal (SR / NE).
+# lines starting with # are skipped. The setting goes to the preset tables/realworld/go2 as --setting
+# (robot.setting Hallway, Office or Campus, whatever its case in TRIALS.tsv). Each trial writes
+# OUT/SETTING-K/TRIAL.jsonl (DESIGN §4.4); a trial whose log exists is skipped, so an interrupted
+# session continues with the next pair. At the end of each trial the operator answers success and
+# the final distance to the goal (SR / NE).
 # The server token is read from $PANOVLN_TOKEN on both sides (robot.token_env). The checkpoint is the
 # placeholder checkpoints/panovln-qwen3.5-4b (or pass --checkpoint DIR to 'server').
 # Rehearsal: EPISODES (default: three synthetic val_unseen ids), POLICY (default oracle, bound to
@@ -57,11 +59,14 @@ case $mode in
     while IFS=$'\t' read -r -u 3 setting instruction || [[ -n "${setting:-}" ]]; do
       [[ -z "${setting// /}" || $setting == \#* ]] && continue
       key=$(echo "$setting" | tr '[:upper:]' '[:lower:]')
-      case $key in hallway|office|campus) ;; *) echo "unknown setting '$setting' in $trials" >&2; exit 2 ;; esac
+      case $key in
+        hallway) name=Hallway ;; office) name=Office ;; campus) name=Campus ;;
+        *) echo "unknown setting '$setting' in $trials" >&2; exit 2 ;;
+      esac
       count[$key]=$(( ${count[$key]:-0} + 1 ))
       dir="$OUT/$setting-$(printf '%02d' "${count[$key]}")"
       if [[ -f "$dir/TRIAL.jsonl" ]]; then continue; fi
-      panovln serve-robot --go2 -c "tables/realworld/go2-$key" "${url[@]}" --instruction "$instruction" \
+      panovln serve-robot --go2 -c tables/realworld/go2 --setting "$name" "${url[@]}" --instruction "$instruction" \
         --out "$dir" "$@"
     done 3< "$trials"
     table

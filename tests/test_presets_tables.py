@@ -231,7 +231,7 @@ def test_same_model_same_checkpoint_across_tables():
         assert ck(f"tables/main/{b}-panovln-dagger-only") == ck(f"tables/data-composition/{b}-vlnce-dagger")
         assert ck(f"tables/data-composition/{b}-vlnce") == ck(f"tables/geometry-encoder/{b}-panovggt")
         # the geometry-free row is the CGE row of the execution-strategy table
-        assert ck(f"tables/geometry-encoder/{b}-none") == ck(f"tables/cge-ablation/{b}-cge")
+        assert ck(f"tables/geometry-encoder/{b}-none") == ck("tables/cge-ablation/base")
     assert ck("tables/realworld/server") == ck("tables/main/r2r-panovln")
 
 
@@ -267,12 +267,7 @@ def test_realworld_presets():
     assert go2.robot.asynchronous is False  # synchronous execution (§4.3)
     assert go2.robot.token_env == server.robot.token_env  # the client sends the token the server expects
     assert (go2.robot.camera_width, go2.robot.camera_height) == robot_mod.CAMERA_SIZE
-    settings = {}
-    for s in ("hallway", "office", "campus"):
-        n = f"tables/realworld/go2-{s}"
-        assert diff(n, "tables/realworld/go2") == {"robot.setting"}
-        settings[s] = cfg(n).robot.setting
-    assert settings == {"hallway": "Hallway", "office": "Office", "campus": "Campus"}
+    assert go2.robot.setting is None  # per trial: --setting Hallway|Office|Campus (commands/table_realworld.sh)
     reh = cfg("tables/realworld/sim-rehearsal")
     assert reh.sim.camera_height_m == robot_mod.CAMERA_HEIGHT_M == 1.5
     assert reh.robot.sim_network_delay_s == pytest.approx(0.272)  # §4.3: mean network overhead per call

@@ -1,5 +1,4 @@
 extends: base/default
-name: cpu
 description: CPU scale - tiny same-architecture models, small ERPs, synthetic benchmark, no download
 sim:
   erp_height: 240

@@ -1,4 +1,3 @@
-name: default
 description: Paper defaults (Appendix A) on the embedded mesh simulator and the synthetic benchmark
 seed: 42
 sim:

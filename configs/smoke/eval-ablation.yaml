@@ -1,5 +1,4 @@
 extends: smoke/eval-base
-name: smoke-eval-ablation
 description: >-
   CPU version of the execution-strategy ablation: the tiny PanoVLN policy (base/cpu; set
   policy.checkpoint or pass --checkpoint DIR for a trained one) on 4 synthetic val_unseen episodes;

@@ -1,5 +1,4 @@
 extends: base/cpu
-name: smoke-eval
 description: CPU smoke evaluation on the synthetic benchmark (embedded mesh simulator, no download)
 sim:
   backend: mesh

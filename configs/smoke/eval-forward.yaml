@@ -1,5 +1,4 @@
 extends: smoke/eval-base
-name: smoke-eval-forward
 description: The 'forward' reference policy with CGE on the full synthetic val_unseen split (CPU)
 policy:
   name: forward

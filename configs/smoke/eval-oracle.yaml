@@ -1,5 +1,4 @@
 extends: smoke/eval-base
-name: smoke-eval-oracle
 description: The 'oracle' reference policy with CGE on the full synthetic val_unseen split (CPU)
 policy:
   name: oracle

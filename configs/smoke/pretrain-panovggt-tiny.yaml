@@ -1,5 +1,4 @@
 extends: base/cpu
-name: smoke/pretrain-panovggt-tiny
 description: >-
   Pretrain the tiny PanoVGGT aggregator (126x252 input, 9x18 grid, 64-d) as a geometry encoder
   ('panovln train --geometry-pretrain'): RGB -> range panoramas rendered at random navigable points and

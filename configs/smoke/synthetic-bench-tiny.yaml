@@ -1,5 +1,4 @@
 extends: smoke/synthetic-bench
-name: synthetic-bench-tiny
 description: A seconds-scale synthetic benchmark (2 small houses, a few episodes per split) for CI and tests
 bench:
   synthetic_dir: data/synthetic-tiny

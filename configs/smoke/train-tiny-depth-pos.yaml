@@ -1,5 +1,4 @@
 extends: smoke/train-tiny-depth
-name: smoke/train-tiny-depth-pos
 description: >-
   smoke/train-tiny-depth with two changes that the depth readout probe (benchmarks/probe_policy.py) points
   to: (1) the depth patch features carry their position (sin/cos of longitude and latitude,

@@ -1,5 +1,4 @@
 extends: smoke/train-tiny-recovery
-name: smoke/train-tiny-depth
 description: >-
   smoke/train-tiny-recovery plus geometry: the simulator's rendered panoramic range (the ground-truth
   upper bound of a depth-based geometry encoder) through a fixed 16-px patch featuriser and the paper's

@@ -1,5 +1,4 @@
 extends: smoke/train-tiny-recovery
-name: smoke/train-tiny-panovggt
 description: >-
   smoke/train-tiny-recovery plus geometry from RGB alone: the tiny PanoVGGT aggregator pretrained on
   synthetic RGB -> range panoramas by smoke/pretrain-panovggt-tiny (commands/pretrain_panovggt_tiny.sh),

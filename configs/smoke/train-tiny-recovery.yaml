@@ -1,5 +1,4 @@
 extends: smoke/train-tiny
-name: smoke/train-tiny-recovery
 description: >-
   smoke/train-tiny plus recovery data (DART-style): one noisy expert roll-out per training episode (bursts
   of 1-6 random moves started with probability 0.08 per step), the visited states labelled by the

@@ -1,5 +1,4 @@
 extends: base/cpu
-name: smoke/train-tiny
 description: >-
   CPU training of the tiny Qwen3.5 policy (same transformers classes, random init) with decision-centric
   sampling and H=18, on the train split of a 30-house synthetic benchmark (the default benchmark's 6

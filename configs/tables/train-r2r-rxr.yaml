@@ -1,5 +1,4 @@
 extends: base/default
-name: tables/train-r2r-rxr
 description: >-
   Paper training recipe (Appendix A): Qwen3.5-4B + frozen PanoVGGT, fusion after the merger, H=18,
   decision-centric sampling (stride 6 + turn onsets + termination) on R2R-CE + RxR-CE train,

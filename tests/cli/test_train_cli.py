@@ -84,9 +84,9 @@ def test_paper_presets_resolve():
     c = load_config("tables/train-r2r-rxr").config
     assert c.train.effective_batch == 128 and c.train.per_device_batch * c.train.grad_accum * 8 == 128
     assert c.policy.model_id == "Qwen/Qwen3.5-4B" and c.policy.geometry.encoder == "panovggt"
-    for obs in ("erp", "perspective"):
+    for obs in ("erp", "perspective"):  # H and the observation are flags (commands/table_horizon_ablation.sh)
         for h in (1, 2, 4, 8, 12, 18, 24):
-            c = load_config(f"tables/horizon-ablation/{obs}-h{h}").config
+            c = load_config("tables/horizon-ablation/base", [f"policy.horizon={h}", f"policy.observation={obs}"]).config
             assert (c.policy.horizon, c.policy.observation, c.train.max_steps) == (h, obs, 4000)
             assert c.data.sampling == "random" and c.policy.geometry.encoder == "none"
             assert (c.cge.strategy, c.cge.fixed_k) == ("fixed", 6)

@@ -107,3 +107,28 @@ def test_every_shipped_preset_loads_and_validates():
         cfg = load_config(p.name).config
         assert isinstance(cfg, PanovlnConfig)
         assert p.description, f"preset {p.name} needs a one-line description"
+
+
+# ---- a config's name is derived from its file (issue 17)
+@pytest.mark.parametrize("ref", ["smoke/eval-ablation", "eval-ablation", "base/cpu", "tables/main/r2r-panovln",
+                                 "tables/cge-ablation/base"])
+def test_preset_name_is_its_path_under_configs(ref):
+    from panovln_cli.config.loader import presets_root, resolve_preset_path
+
+    want = resolve_preset_path(ref).relative_to(presets_root()).with_suffix("").as_posix()
+    assert load_config(ref).config.name == want and "/" in want
+    assert load_config(str(presets_root() / f"{want}.yaml")).config.name == want  # the same file by path
+
+
+def test_user_file_name_is_its_stem_whatever_its_name_key(tmp_path: Path):
+    f = tmp_path / "my-experiment.yaml"
+    f.write_text("extends: base/cpu\nname: something-else\ncge:\n  budget: 1.5\n")
+    assert load_config(str(f)).config.name == "my-experiment"
+    assert load_config(str(f), ["name=explicit"]).config.name == "explicit"  # --set name=... still wins
+    assert load_config(None).config.name == "custom"
+
+
+def test_no_shipped_preset_has_a_name_key():
+    for p in list_presets():
+        assert "name" not in (yaml.safe_load(p.path.read_text()) or {}), f"{p.name}: drop 'name:' (derived from the path)"
+        assert load_config(p.name).config.name == p.name

@@ -2,7 +2,6 @@
 # PanoVGGT, CGE, H=18) with the Qwen2.5-VL-7B-Instruct backbone (fusion projects to its hidden
 # size).
 extends: tables/main/panovln
-name: tables/backbone/qwen2.5-vl-7b
 description: Table "VLM backbone comparison", row Qwen2.5-VL-7B (training)
 policy:
   backbone: qwen2_5_vl

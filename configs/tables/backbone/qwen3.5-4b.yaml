@@ -2,7 +2,6 @@
 # "Simulation benchmark comparison"): full training data (R2R + RxR + DAgger + PanoVLN), PanoVGGT,
 # CGE, H=18.
 extends: tables/main/panovln
-name: tables/backbone/qwen3.5-4b
 description: Table "VLM backbone comparison", row Qwen3.5-4B (training; = PanoVLN)
 policy:
   backbone: qwen3_5

@@ -2,7 +2,6 @@
 # tables/backbone/qwen3.5-4b' (or TRAIN=1 in the table's recipe), put or symlink it at
 # checkpoints/panovln-qwen3.5-4b, or pass --checkpoint DIR to panovln eval.
 extends: tables/backbone/qwen3.5-4b
-name: tables/backbone/r2r-qwen3.5-4b
 description: Table "VLM backbone comparison", row Qwen3.5-4B, R2R-CE val_unseen; checkpoint placeholder checkpoints/panovln-qwen3.5-4b
 bench:
   name: r2r

@@ -2,7 +2,6 @@
 # tables/data-composition/vlnce-dagger' (or TRAIN=1 in the table's recipe), put or symlink it at
 # checkpoints/panovln-dagger-only-qwen3.5-4b, or pass --checkpoint DIR to panovln eval.
 extends: tables/data-composition/vlnce-dagger
-name: tables/data-composition/r2r-vlnce-dagger
 description: Table "Training data composition", row R2R + RxR + DAgger, R2R-CE val_unseen; checkpoint placeholder checkpoints/panovln-dagger-only-qwen3.5-4b
 bench:
   name: r2r

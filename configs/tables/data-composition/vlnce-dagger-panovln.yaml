@@ -2,5 +2,4 @@
 # "Simulation benchmark comparison"); our data in data/panovln/episodes/train (panovln build-data -c
 # tables/main/build-data --out data/panovln).
 extends: tables/main/panovln
-name: tables/data-composition/vlnce-dagger-panovln
 description: Table "Training data composition", row R2R + RxR + DAgger + PanoVLN (training; = PanoVLN)

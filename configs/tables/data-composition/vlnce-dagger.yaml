@@ -1,5 +1,4 @@
 # Table "Training data composition", row R2R + RxR + DAgger (= PanoVLN† of Table "Simulation
 # benchmark comparison"); DAgger: one round, beta 0.5 (tables/main/panovln-dagger-only).
 extends: tables/main/panovln-dagger-only
-name: tables/data-composition/vlnce-dagger
 description: Table "Training data composition", row R2R + RxR + DAgger (training; = PanoVLN†)

@@ -2,5 +2,4 @@
 # Qwen3.5-4B + PanoVGGT + CGE, H=18, decision-centric sampling, one epoch on R2R-CE + RxR-CE train
 # (the same model as row "PanoVGGT" of Table "Geometry encoder comparison").
 extends: tables/main/base
-name: tables/data-composition/vlnce
 description: Table "Training data composition", row R2R + RxR (training)

@@ -2,7 +2,6 @@
 # centric data (data/panovln/episodes/train from 'panovln build-data -c tables/main/build-data') on
 # top of R2R-CE + RxR-CE, PanoVGGT + CGE, no DAgger, R2R-CE val_unseen.
 extends: tables/main/base
-name: tables/data-scale/panovln
 description: 'Figure "Training data comparison", series Ours: R2R-CE + RxR-CE + N of our trajectories, no DAgger, R2R-CE eval'
 sim:
   scenes_dir: data/scene_datasets/hm3d/train

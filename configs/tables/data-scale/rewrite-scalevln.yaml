@@ -3,7 +3,6 @@
 # regenerates their instructions with Qwen3.8-27B (data.vlm endpoint), motion / choice / stop
 # verification and local revision; unverifiable episodes are dropped and counted.
 extends: tables/main/base
-name: tables/data-scale/rewrite-scalevln
 description: Builds ScaleVLN-rewrite for Figure "Training data comparison" (build-data rewrite mode over the ScaleVLN episodes)
 sim:
   scenes_dir: data/scene_datasets

@@ -3,7 +3,6 @@
 # scale/rewrite-scalevln --out data/scalevln-rewrite', rewrite mode), N trajectories on top of
 # R2R-CE + RxR-CE, PanoVGGT + CGE, no DAgger, R2R-CE val_unseen.
 extends: tables/data-scale/scalevln
-name: tables/data-scale/scalevln-rewrite
 description: 'Figure "Training data comparison", series ScaleVLN-rewrite: ScaleVLN routes with our instructions, no DAgger, R2R-CE eval'
 train:
   data: ["r2r:train", "rxr:train", "data/scalevln-rewrite/episodes/train"]

@@ -4,7 +4,6 @@
 # format (DESIGN §4.1) in data/scalevln/episodes/train/train.json.gz (+ train_gt.json.gz), scene ids
 # relative to data/scene_datasets (e.g. hm3d/train/00000-kfPV7w3FaU5/kfPV7w3FaU5.basis.glb).
 extends: tables/main/base
-name: tables/data-scale/scalevln
 description: 'Figure "Training data comparison", series ScaleVLN: R2R-CE + RxR-CE + N ScaleVLN trajectories, no DAgger, R2R-CE eval'
 sim:
   scenes_dir: data/scene_datasets

@@ -2,7 +2,6 @@
 # 'pip install "git+https://github.com/EnVision-Research/DA-2#subdirectory=src"'), its DINOv2 ViT-L
 # 1024-d at 1036x518, same fusion, token budget and CGE.
 extends: tables/main/base
-name: tables/geometry-encoder/da2
 description: Table "Geometry encoder comparison", row DA² (training)
 policy:
   geometry:

@@ -2,7 +2,6 @@
 # placeholders: a checkout of github.com/Insta360-Research-Team/DAP in third_party/DAP and its
 # weights (huggingface.co/Insta360-Research/DAP-weights) in checkpoints/DAP-weights/model.pth.
 extends: tables/main/base
-name: tables/geometry-encoder/dap
 description: Table "Geometry encoder comparison", row DAP (training; DAP code in third_party/DAP, weights checkpoints/DAP-weights/model.pth)
 policy:
   geometry:

@@ -2,7 +2,6 @@
 # tables/geometry-encoder/dap' (or TRAIN=1 in the table's recipe), put or symlink it at
 # checkpoints/panovln-dap-qwen3.5-4b, or pass --checkpoint DIR to panovln eval.
 extends: tables/geometry-encoder/dap
-name: tables/geometry-encoder/r2r-dap
 description: Table "Geometry encoder comparison", row DAP, R2R-CE val_unseen; checkpoint placeholder checkpoints/panovln-dap-qwen3.5-4b
 bench:
   name: r2r

@@ -2,7 +2,6 @@
 # tables/geometry-encoder/da2' (or TRAIN=1 in the table's recipe), put or symlink it at
 # checkpoints/panovln-da2-qwen3.5-4b, or pass --checkpoint DIR to panovln eval.
 extends: tables/geometry-encoder/da2
-name: tables/geometry-encoder/rxr-da2
 description: Table "Geometry encoder comparison", row DA², RxR-CE val_unseen; checkpoint placeholder checkpoints/panovln-da2-qwen3.5-4b
 bench:
   name: rxr

@@ -2,7 +2,6 @@
 # tables/geometry-encoder/dap' (or TRAIN=1 in the table's recipe), put or symlink it at
 # checkpoints/panovln-dap-qwen3.5-4b, or pass --checkpoint DIR to panovln eval.
 extends: tables/geometry-encoder/dap
-name: tables/geometry-encoder/rxr-dap
 description: Table "Geometry encoder comparison", row DAP, RxR-CE val_unseen; checkpoint placeholder checkpoints/panovln-dap-qwen3.5-4b
 bench:
   name: rxr

@@ -2,7 +2,6 @@
 # tables/geometry-encoder/none' (or TRAIN=1 in the table's recipe), put or symlink it at
 # checkpoints/panovln-qwen3.5-4b-geomfree-h18, or pass --checkpoint DIR to panovln eval.
 extends: tables/geometry-encoder/none
-name: tables/geometry-encoder/rxr-none
 description: Table "Geometry encoder comparison", row None, RxR-CE val_unseen; checkpoint placeholder checkpoints/panovln-qwen3.5-4b-geomfree-h18
 bench:
   name: rxr

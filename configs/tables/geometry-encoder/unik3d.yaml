@@ -2,7 +2,6 @@
 # needs 'pip install git+https://github.com/lpiccinelli-eth/UniK3D'), last ViT layer 1024-d at
 # 1036x518, same fusion, token budget and CGE.
 extends: tables/main/base
-name: tables/geometry-encoder/unik3d
 description: Table "Geometry encoder comparison", row UniK3D (training)
 policy:
   geometry:

@@ -6,7 +6,6 @@
 # nDTW). This is the row "R2R + RxR" of Table "Training data composition" and "PanoVGGT" of Table
 # "Geometry encoder comparison"; the table presets extend it.
 extends: tables/train-r2r-rxr
-name: tables/main/base
 description: 'Shared PanoVLN setting (Appendix A): Qwen3.5-4B + PanoVGGT, H=18, CGE, R2R-CE + RxR-CE train; = Table "Training data composition", row R2R + RxR'
 seed: 42
 sim:

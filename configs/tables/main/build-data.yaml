@@ -6,7 +6,6 @@
 # stop verification and local revision. Run 'panovln build-data -c tables/main/build-data --out
 # data/panovln' (resumable).
 extends: tables/main/base
-name: tables/main/build-data
 description: 'Our decision-centric data for Table "Simulation benchmark comparison" (PanoVLN): 800 HM3D scenes x 123 routes, Qwen3.8-27B instructions'
 sim:
   scenes_dir: data/scene_datasets/hm3d/train

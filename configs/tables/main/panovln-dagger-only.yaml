@@ -4,7 +4,6 @@
 # preset's choice (panovln train --dagger N / --set train.dagger_beta=[...] to change it). Evaluate
 # with tables/main/{r2r,rxr}-panovln-dagger-only.
 extends: tables/main/base
-name: tables/main/panovln-dagger-only
 description: 'Table "Simulation benchmark comparison", row PanoVLN† (training): R2R-CE + RxR-CE train + one DAgger round'
 train:
   dagger_rounds: 1

@@ -5,7 +5,6 @@
 # data/scene_datasets/hm3d/train, hence sim.scenes_dir). Evaluate with
 # tables/main/{r2r,rxr}-panovln.
 extends: tables/main/panovln-dagger-only
-name: tables/main/panovln
 description: 'Table "Simulation benchmark comparison", row PanoVLN (training): R2R-CE + RxR-CE + DAgger + our data'
 sim:
   scenes_dir: data/scene_datasets/hm3d/train

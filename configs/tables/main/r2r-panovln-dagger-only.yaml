@@ -2,7 +2,6 @@
 # tables/main/panovln-dagger-only' (or TRAIN=1 in the table's recipe), put or symlink it at
 # checkpoints/panovln-dagger-only-qwen3.5-4b, or pass --checkpoint DIR to panovln eval.
 extends: tables/main/panovln-dagger-only
-name: tables/main/r2r-panovln-dagger-only
 description: Table "Simulation benchmark comparison", row "PanoVLN† (Ours)" (R2R-CE + RxR-CE + DAgger only), R2R-CE val_unseen; checkpoint placeholder checkpoints/panovln-dagger-only-qwen3.5-4b
 bench:
   name: r2r

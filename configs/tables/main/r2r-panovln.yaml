@@ -2,7 +2,6 @@
 # tables/main/panovln' (or TRAIN=1 in the table's recipe), put or symlink it at checkpoints/panovln-
 # qwen3.5-4b, or pass --checkpoint DIR to panovln eval.
 extends: tables/main/panovln
-name: tables/main/r2r-panovln
 description: Table "Simulation benchmark comparison", row "PanoVLN (Ours)", R2R-CE val_unseen; checkpoint placeholder checkpoints/panovln-qwen3.5-4b
 bench:
   name: r2r

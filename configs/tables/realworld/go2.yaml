@@ -1,9 +1,10 @@
 # Real-world trials (Table "Real-world execution efficiency"), robot side: Unitree Go2 EDU, Insta360
 # X-series in UVC mode at 1920x960 mounted 1.5 m above ground, synchronous execution (request, wait,
 # execute the CGE prefix, request again). robot.server_url is a placeholder for the GPU server
-# (commands/table_realworld.sh server, preset tables/realworld/server).
+# (commands/table_realworld.sh server, preset tables/realworld/server). The setting of a trial
+# (Hallway, Office, Campus; per-setting SR / NE of Figure "Real-world navigation performance") is
+# 'panovln serve-robot --setting NAME'.
 extends: tables/main/base
-name: tables/realworld/go2
 description: 'Table "Real-world execution efficiency": Go2 client, Insta360 1920x960 at 1.5 m, synchronous execution'
 sim:
   camera_height_m: 1.5

@@ -3,7 +3,6 @@
 # CGE (B=1.2, E_min=4) on a remote GPU (paper: RTX 3090, ~12 GB); listens on all interfaces, bearer
 # token from $PANOVLN_TOKEN. 'panovln serve-robot --server -c tables/realworld/server'.
 extends: tables/main/panovln
-name: tables/realworld/server
 description: 'Table "Real-world execution efficiency": policy server, PanoVLN checkpoint placeholder checkpoints/panovln-qwen3.5-4b, bf16, CGE'
 policy:
   checkpoint: checkpoints/panovln-qwen3.5-4b  # placeholder: your trained checkpoint

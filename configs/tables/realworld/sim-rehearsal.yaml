@@ -3,7 +3,6 @@
 # the camera 1.5 m above ground, synchronous execution and the paper's mean network overhead (272 ms
 # per call) added to every request; same trial log and metrics as the Go2. Not a paper number.
 extends: base/cpu
-name: tables/realworld/sim-rehearsal
 description: 'CPU rehearsal of Table "Real-world execution efficiency": simulated robot, camera 1.5 m, +272 ms per call (not a paper number)'
 sim:
   backend: mesh

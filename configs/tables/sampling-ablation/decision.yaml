@@ -1,5 +1,4 @@
 extends: tables/train-r2r-rxr
-name: tables/sampling-ablation/decision
 description: >-
   Training-state sampling ablation (Table sampling_ablation): stride-6 grid + sustained-turn onsets + near-termination states,
   geometry-free H=18, 4,000 updates, six-action execution at evaluation.

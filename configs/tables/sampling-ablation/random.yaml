@@ -1,5 +1,4 @@
 extends: tables/train-r2r-rxr
-name: tables/sampling-ablation/random
 description: >-
   Training-state sampling ablation (Table sampling_ablation): random starts (the H=18 ERP run of the horizon ablation),
   geometry-free H=18, 4,000 updates, six-action execution at evaluation.

@@ -60,6 +60,16 @@ def list_presets() -> list[PresetInfo]:
     return out
 
 
+def preset_name(path: str | Path) -> str:
+    """The ``name`` of a loaded config: a shipped preset's path under ``configs/`` without ``.yaml``
+    (``smoke/eval-ablation``, ``base/cpu``), the file stem of any other YAML file."""
+    path = Path(path).resolve()
+    try:
+        return path.relative_to(presets_root().resolve()).with_suffix("").as_posix()
+    except (ValueError, ConfigError):
+        return path.stem
+
+
 def resolve_preset_path(ref: str, *, relative_to: Path | None = None) -> Path:
     """A preset name (``smoke/eval``, or a unique basename such as ``eval``) or a YAML path."""
     cand = Path(os.path.expanduser(ref))
@@ -249,8 +259,15 @@ class LoadedConfig:
 
 
 def load_config(ref: str | None = None, overrides: list[str] | tuple[str, ...] = ()) -> LoadedConfig:
-    """Resolve ``ref`` (preset name or YAML path; None = defaults) and ``--set`` overrides."""
-    layered = apply_overrides(load_layers(ref), list(overrides))
+    """Resolve ``ref`` (preset name or YAML path; None = defaults) and ``--set`` overrides.
+
+    ``config.name`` is derived from the file (:func:`preset_name`); with no file it stays ``custom``.
+    """
+    layered = load_layers(ref)
+    if layered.chain:  # the name is the file's path, whatever a 'name:' key in it says; --set name= wins
+        layered.data["name"] = preset_name(layered.chain[-1])
+        layered.origin["name"] = layered.chain[-1]
+    layered = apply_overrides(layered, list(overrides))
     try:
         cfg = PanovlnConfig.model_validate(layered.data)
     except ValidationError as exc:

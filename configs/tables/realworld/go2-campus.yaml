@@ -1,8 +1,0 @@
-# Real-world trials, setting Campus (gardens, sports fields and plazas (indoor-to-outdoor
-# transfer)): 20 instruction-route pairs; per-setting SR / NE of Figure "Real-world navigation
-# performance" come from the operator's judgement at the end of each trial.
-extends: tables/realworld/go2
-name: tables/realworld/go2-campus
-description: Table "Real-world execution efficiency" / Figure "Real-world navigation performance", setting Campus
-robot:
-  setting: Campus
