@@ -121,6 +121,9 @@ def eval_cmd(config, overrides, out, bench, split, cge, fixed, random_, policy, 
     loaded = load(config if config is not None else DEFAULT_PRESET, overrides, [*more, *extra])
     cfg = loaded.config
     from ..episodes import check_benchmark_scenes
+    from ..policy.base import check_policy_config
+
+    check_policy_config(loaded)  # policy.name / policy.checkpoint, before the benchmark and the run directory
 
     check_benchmark_scenes(cfg)  # R2R-CE/RxR-CE scenes exist, before the run directory and the model
     out = out or default_out()

@@ -101,6 +101,10 @@ def serve_robot(mode, policy, checkpoint, host, port, server_url, instruction, s
 
     from ..console import console, plain
 
+    if mode == "server":
+        from ..policy.base import check_policy_config
+
+        check_policy_config(loaded)  # before the model is built and the port is bound
     if mode == "server" and cfg.policy.name == "panovln" and not cfg.policy.checkpoint and not cfg.policy.tiny:
         raise click.UsageError("--server needs --checkpoint DIR (or policy.checkpoint in the preset) or --policy "
                                "NAME; an untrained full-size model is not served")

@@ -92,6 +92,9 @@ def train(ctx, config, overrides, out, resume, dagger, max_steps, horizon, obser
     if dagger is not None:
         extra.append(f"train.dagger_rounds={dagger}")
     loaded = load(config, overrides, extra=extra)  # validate before launching anything
+    from ..policy.base import check_policy_config
+
+    check_policy_config(loaded)  # an initial policy.checkpoint exists, before the run directory
     from ..tracking import require_tracker, train_tracker_kind
 
     require_tracker(train_tracker_kind(loaded.config.train), "train")  # a missing extra fails before any work

@@ -123,6 +123,51 @@ def available_policies() -> list[str]:
     return POLICIES.names()
 
 
+def check_policy_config(loaded: Any) -> None:
+    """Fail early (exit 2) on a ``policy.name`` that is not registered or an explicit ``policy.checkpoint``
+    of the panovln policy that is not a checkpoint directory on this machine.
+
+    ``loaded`` is the ``LoadedConfig``. The commands that build the policy (eval, serve-robot --server,
+    train) call this right after loading, before a benchmark is built or a run directory is made; plain
+    loading (``panovln presets show``) does not, so a preset may name a checkpoint a recipe produces later.
+    ``policy.checkpoint`` is always a local directory (``PanoVLNPolicy.from_pretrained``), never a hub id.
+    """
+    import os
+    from pathlib import Path
+
+    from ..errors import ConfigError
+
+    pcfg = loaded.config.policy
+    def src(key: str) -> str:
+        flagged = [o for o in loaded.overrides if o.startswith(f"policy.{key}=")]
+        return f"policy.{key} [from " + (f"the command line: {flagged[-1]}" if flagged else
+                                        loaded.chain[-1] if loaded.chain else "defaults") + "]"
+
+    names = available_policies()
+    if pcfg.name not in names:
+        raise ConfigError(f"policy.name '{pcfg.name}' is not a registered policy; allowed: {', '.join(names)}",
+                          where=src("name"),
+                          fix="use --policy NAME (or --set policy.name=NAME) with one of those names, or "
+                              "--checkpoint DIR for a trained PanoVLN model")
+    if pcfg.name != "panovln" or not pcfg.checkpoint:
+        return
+    from .model import POLICY_FILE
+
+    path = Path(os.path.expanduser(pcfg.checkpoint))
+    fix = ("pass --checkpoint DIR (or --set policy.checkpoint=DIR): a directory written by 'panovln train' "
+           "(OUT/final, OUT/checkpoints/latest) or PanoVLNPolicy.save_pretrained; a table preset's "
+           "policy.checkpoint is a placeholder: put or symlink your checkpoint there")
+    if not path.is_dir():
+        raise ConfigError(f"policy.checkpoint: checkpoint directory not found: {pcfg.checkpoint}",
+                          where=src("checkpoint"), fix=fix)
+    if not (path / POLICY_FILE).is_file():
+        inside = sorted(str(p.parent) for pat in (f"*/{POLICY_FILE}", f"*/*/{POLICY_FILE}") for p in path.glob(pat))
+        raise ConfigError(f"policy.checkpoint: '{pcfg.checkpoint}' is not a PanoVLN checkpoint (no {POLICY_FILE})",
+                          where=src("checkpoint"),
+                          fix=("it holds checkpoint(s): " + ", ".join(inside[-3:]) + "; pass one of them") if inside
+                          else fix)
+
+
 def make_policy(name: str, cfg: Any, **kwargs: Any) -> Policy:
     """Build a registered policy; ``cfg`` is the full ``PanovlnConfig``."""
     return POLICIES.factory(name)(cfg, **kwargs)
