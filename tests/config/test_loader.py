@@ -120,11 +120,14 @@ def test_preset_name_is_its_path_under_configs(ref):
     assert load_config(str(presets_root() / f"{want}.yaml")).config.name == want  # the same file by path
 
 
-def test_user_file_name_is_its_stem_whatever_its_name_key(tmp_path: Path):
+def test_user_file_name_is_its_stem_or_its_own_name_key(tmp_path: Path):
     f = tmp_path / "my-experiment.yaml"
-    f.write_text("extends: base/cpu\nname: something-else\ncge:\n  budget: 1.5\n")
-    assert load_config(str(f)).config.name == "my-experiment"
-    assert load_config(str(f), ["name=explicit"]).config.name == "explicit"  # --set name=... still wins
+    f.write_text("extends: base/cpu\ncge:\n  budget: 1.5\n")
+    assert load_config(str(f)).config.name == "my-experiment"  # not the parent's base/cpu
+    assert load_config(str(f), ["name=explicit"]).config.name == "explicit"  # --set name=... wins
+    g = tmp_path / "config.resolved.yaml"  # a run's resolved config records its preset's name
+    g.write_text("extends: base/cpu\nname: smoke/eval-base\n")
+    assert load_config(str(g)).config.name == "smoke/eval-base"
     assert load_config(None).config.name == "custom"
 
 

@@ -61,13 +61,21 @@ def list_presets() -> list[PresetInfo]:
 
 
 def preset_name(path: str | Path) -> str:
-    """The ``name`` of a loaded config: a shipped preset's path under ``configs/`` without ``.yaml``
+    """A file's derived ``name``: a shipped preset's path under ``configs/`` without ``.yaml``
     (``smoke/eval-ablation``, ``base/cpu``), the file stem of any other YAML file."""
     path = Path(path).resolve()
     try:
         return path.relative_to(presets_root().resolve()).with_suffix("").as_posix()
     except (ValueError, ConfigError):
         return path.stem
+
+
+def _is_shipped(path: str | Path) -> bool:
+    try:
+        Path(path).resolve().relative_to(presets_root().resolve())
+        return True
+    except (ValueError, ConfigError):
+        return False
 
 
 def resolve_preset_path(ref: str, *, relative_to: Path | None = None) -> Path:
@@ -261,12 +269,17 @@ class LoadedConfig:
 def load_config(ref: str | None = None, overrides: list[str] | tuple[str, ...] = ()) -> LoadedConfig:
     """Resolve ``ref`` (preset name or YAML path; None = defaults) and ``--set`` overrides.
 
-    ``config.name`` is derived from the file (:func:`preset_name`); with no file it stays ``custom``.
+    ``config.name``: a shipped preset's path under ``configs/`` (:func:`preset_name`); another YAML file's
+    own ``name:`` (a run's ``config.resolved.yaml`` records its preset's), else its file stem; with no
+    file, ``custom``; ``--set name=…`` wins over all.
     """
     layered = load_layers(ref)
-    if layered.chain:  # the name is the file's path, whatever a 'name:' key in it says; --set name= wins
-        layered.data["name"] = preset_name(layered.chain[-1])
-        layered.origin["name"] = layered.chain[-1]
+    if layered.chain:
+        top = layered.chain[-1]
+        own = layered.origin.get("name") == top and isinstance(layered.data.get("name"), str)
+        if _is_shipped(top) or not own:  # a run's config.resolved.yaml keeps the name it records
+            layered.data["name"] = preset_name(top)
+            layered.origin["name"] = top
     layered = apply_overrides(layered, list(overrides))
     try:
         cfg = PanovlnConfig.model_validate(layered.data)
