@@ -72,9 +72,22 @@ class RobotError(PanovlnError):
 
 
 class ServerError(PanovlnError):
-    """The policy server could not be reached or answered with an error."""
+    """The policy server could not be reached or answered with an error.
+
+    ``status`` and ``code`` are the HTTP status and the JSON ``error`` code of an error answer
+    (DESIGN §4.6), ``None`` when there was no answer."""
 
     kind = "server error"
+
+    def __init__(self, what: str, *, where: str | None = None, fix: str | None = None,
+                 status: int | None = None, code: str | None = None):
+        super().__init__(what, where=where, fix=fix)
+        self.status = status
+        self.code = code
+
+
+class ServerUnreachableError(ServerError):
+    """No connection to the policy server (not started, wrong URL, network down)."""
 
 
 class NotImplementedYetError(PanovlnError):

@@ -167,3 +167,64 @@ def test_wide_camera_frames_are_shrunk_to_the_policy_size_before_sending(tmp_pat
         with LiveServer(create_app(pol, cfg)) as srv:
             run_trial(WideRobot(0.001), cfg, "go", tmp_path / str(shape[1]), server_url=srv.url)
         assert pol.inputs[0].observation.shape == shape
+
+
+def test_abort_keeps_the_error_type(tmp_path):
+    """The typed cause travels with the result: no re-typing from the message text."""
+    import socket
+
+    from panovln_cli.errors import RobotError, ServerError, ServerUnreachableError
+
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    url = f"http://127.0.0.1:{s.getsockname()[1]}"
+    s.close()
+    res = run_trial(FakeRobot(), _cfg("robot.request_timeout_s=1"), "go", tmp_path / "a", server_url=url)
+    assert isinstance(res.error, ServerUnreachableError)
+    err = res.abort_error(url)
+    assert type(err) is ServerUnreachableError and err.exit_code == 1 and err.kind == "server error"
+    assert err.what.startswith("the trial was aborted: call 0: policy server unreachable")
+    assert "start the policy server first" in err.fix and url in err.fix and err.where == str(res.log_path)
+
+    cfg = _cfg()
+    with LiveServer(create_app(ScriptedPolicy(fail_on=0), cfg)) as srv:
+        res = run_trial(FakeRobot(), cfg, "go", tmp_path / "b", server_url=srv.url)
+    assert type(res.error) is ServerError and res.error.status == 500 and res.error.code == "internal error"
+    assert type(res.abort_error(srv.url)) is ServerError
+    assert "start the policy server" not in res.abort_error(srv.url).fix
+
+    with LiveServer(create_app(ScriptedPolicy([[F] * 18], 0.99), cfg)) as srv:
+        res = run_trial(FakeRobot(0.001, fail_on_action=2), cfg, "go", tmp_path / "c", server_url=srv.url)
+    assert isinstance(res.error, RobotError) and type(res.abort_error(srv.url)) is RobotError
+
+
+def test_a_finished_trial_has_no_abort_error(tmp_path):
+    cfg = _cfg()
+    with LiveServer(create_app(ScriptedPolicy([[F, S] + [S] * 16], 0.99), cfg)) as srv:
+        res = run_trial(FakeRobot(0.001), cfg, "go", tmp_path, server_url=srv.url)
+    assert res.reason == "stop" and res.error is None and res.abort_error(srv.url) is None
+
+
+def test_plan_client_maps_error_answers_to_typed_errors():
+    import httpx
+
+    from panovln_cli.errors import ServerError, ServerUnreachableError
+    from panovln_cli.robot.plan_client import PlanClient
+
+    def handler(request):
+        return httpx.Response(422, json={"error": "invalid request", "detail": "step: must be >= 0"})
+
+    c = PlanClient("http://x", transport=httpx.MockTransport(handler))
+    with pytest.raises(ServerError) as ei:
+        c.plan(b"jpeg", instruction="go", session="s", reset=True, step=0)
+    assert not isinstance(ei.value, ServerUnreachableError)
+    assert ei.value.status == 422 and ei.value.code == "invalid request" and "step: must be >= 0" in ei.value.what
+
+    def down(request):
+        raise httpx.ConnectError("connection refused")
+
+    c = PlanClient("http://x", transport=httpx.MockTransport(down))
+    with pytest.raises(ServerUnreachableError):
+        c.health()
+    with pytest.raises(ServerUnreachableError):
+        c.plan(b"jpeg", instruction="go", session="s", reset=True, step=0)

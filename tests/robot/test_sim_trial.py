@@ -105,3 +105,14 @@ def test_full_simulated_trial_against_real_server(bench, server, tmp_path, mode,
     assert m.Calls == n_req and m.Time > 0 and m.Speed > 0 and 0 < m.Wait < 100 and m.Latency > 0
     assert m.reason == "stop" and m.success is True and m.setting == "Hallway"
     assert (out / "config.resolved.yaml").exists() and (out / "meta.json").exists()
+
+
+def test_sim_trial_against_no_server_is_a_server_error(bench, tmp_path, capsys, run_cli):
+    """The CLI reports the client's typed error: a server error with the 'start the server' fix, exit 1."""
+    args, episode = bench
+    url = f"http://127.0.0.1:{_free_port()}"  # nothing listens there
+    code = run_cli("serve-robot", "--sim", "--episode", str(episode.episode_id), "--server-url", url,
+                   "--out", str(tmp_path / "trial"), *args)
+    err = capsys.readouterr().err
+    assert code == 1 and "server error" in err and "the trial was aborted" in err
+    assert "start the policy server first" in err and url in err

@@ -149,12 +149,6 @@ def serve_robot(mode, policy, checkpoint, host, port, server_url, instruction, s
     plain(f"trial log: {res.log_path}")
     if rerun:
         plain(f"Rerun recording: {rerun}")
-    if res.reason == "abort":
-        from ..errors import RobotError, ServerError
-
-        cls = ServerError if res.detail and "server" in res.detail else RobotError
-        fix = "the robot was stopped and the log is complete; fix the cause and run a new trial"
-        if res.detail and "unreachable" in res.detail:
-            fix = (f"start the policy server first (panovln serve-robot --server ...) or correct --server-url "
-                   f"(now {cfg.robot.server_url}); the robot was stopped and the log is complete")
-        raise cls(f"the trial was aborted: {res.detail}", where=str(res.log_path), fix=fix)
+    error = res.abort_error(cfg.robot.server_url)
+    if error is not None:
+        raise error

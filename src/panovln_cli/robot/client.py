@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from ..erp import resize
-from ..errors import PanovlnError, RobotError, ServerError
+from ..errors import PanovlnError, RobotError, ServerError, ServerUnreachableError
 from ..trial_log import TrialLog
 from .base import Robot
 from .plan_client import PlanClient, PlanReply
@@ -51,6 +51,19 @@ class TrialResult:
     detail: str | None = None
     elapsed_s: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)
+    error: PanovlnError | None = None  # an abort's cause, with its type (ServerError, RobotError, ...)
+
+    def abort_error(self, server_url: str | None = None) -> PanovlnError | None:
+        """The error to report for an aborted trial (``None`` otherwise): a :class:`ServerError` (or
+        subclass) when the server failed, else a :class:`RobotError`; what/where/fix for the user."""
+        if self.reason != "abort":
+            return None
+        cls = type(self.error) if isinstance(self.error, ServerError) else RobotError
+        fix = "the robot was stopped and the log is complete; fix the cause and run a new trial"
+        if isinstance(self.error, ServerUnreachableError):
+            fix = (f"start the policy server first (panovln serve-robot --server ...) or correct --server-url "
+                   f"(now {server_url}); the robot was stopped and the log is complete")
+        return cls(f"the trial was aborted: {self.detail}", where=str(self.log_path), fix=fix)
 
 
 @dataclass
@@ -67,9 +80,10 @@ class TrialSettings:
 
 
 class _Abort(Exception):
-    def __init__(self, detail: str, fault: bool = False):
+    def __init__(self, detail: str, error: PanovlnError, fault: bool = False):
         super().__init__(detail)
         self.detail = detail
+        self.error = error  # the typed cause
         self.fault = fault
 
 
@@ -131,7 +145,7 @@ class TrialRunner:
             reply = self.client.plan(jpeg, instruction=self.s.instruction, session=self.session,
                                      reset=(call == 0), step=step, frames=sent)
         except ServerError as exc:
-            raise _Abort(f"call {call}: {exc.what}") from exc
+            raise _Abort(f"call {call}: {exc.what}", exc) from exc
         self._rtt.append(reply.round_trip_s)
         extra = {"warnings": list(reply.warnings)} if reply.warnings else {}
         self.log.write("response", call=call, latency_s=round(reply.latency_s, 6), executed=reply.execute,
@@ -152,7 +166,7 @@ class TrialRunner:
         try:
             self.robot.execute(action)
         except RobotError as exc:
-            raise _Abort(f"robot fault during '{action}': {exc.what}", fault=True) from exc
+            raise _Abort(f"robot fault during '{action}': {exc.what}", exc, fault=True) from exc
         self._durations.append(self.clock() - t0)
         self.steps += 1
         self._pose()
@@ -182,19 +196,21 @@ class TrialRunner:
                  "server_url": getattr(self.client, "url", None), **self.start_fields}
         self.log.write("start", **start)
         reason, detail, stop_called, fault = "abort", None, False, False
+        error: PanovlnError | None = None
         interrupted = False
         pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="plan") if self.s.asynchronous else None
         try:
             self._pose()
             reason, stop_called = self._loop(pool)
         except _Abort as exc:
-            reason, detail, fault = "abort", exc.detail, exc.fault
+            reason, detail, fault, error = "abort", exc.detail, exc.fault, exc.error
         except KeyboardInterrupt:
             reason, detail, interrupted = "abort", "interrupted by the operator (Ctrl-C)", True
         except PanovlnError as exc:
-            reason, detail, fault = "abort", exc.what, isinstance(exc, RobotError)
+            reason, detail, fault, error = "abort", exc.what, isinstance(exc, RobotError), exc
         except Exception as exc:  # never leave a moving robot behind
             reason, detail, fault = "abort", f"{type(exc).__name__}: {exc}", True
+            error = RobotError(detail)
         finally:
             if reason == "abort":
                 self.robot.emergency_stop(fault=fault)
@@ -206,7 +222,7 @@ class TrialRunner:
             if pool is not None:
                 pool.shutdown(wait=False, cancel_futures=True)
         result = TrialResult(self.log.path, reason, self.calls, self.steps, stop_called, detail=detail,
-                             elapsed_s=self._elapsed())
+                             elapsed_s=self._elapsed(), error=error)
         if judge is not None and not interrupted:
             try:
                 result.success, result.ne = judge(result)

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ServerError
+from ..errors import ServerError, ServerUnreachableError
 from .protocol import HEALTH_PATH, PLAN_PATH, RESET_PATH, check_plan_response
 
 
@@ -35,18 +35,34 @@ class PlanClient:
                                   transport=transport, trust_env=False)
         self._httpx = httpx
 
-    def _fail(self, what: str, exc: Exception | None = None) -> ServerError:
-        return ServerError(what, where=self.url,
-                           fix="check that 'panovln serve-robot --server' runs there and is reachable "
-                               "(robot.server_url, robot.request_timeout_s)")
+    def _fail(self, what: str, cls: type[ServerError] = ServerError, *, status: int | None = None,
+              code: str | None = None) -> ServerError:
+        return cls(what, where=self.url, status=status, code=code,
+                   fix="check that 'panovln serve-robot --server' runs there and is reachable "
+                       "(robot.server_url, robot.request_timeout_s)")
+
+    def _unreachable(self, exc: Exception) -> ServerError:
+        return self._fail(f"policy server unreachable: {type(exc).__name__}: {exc}", ServerUnreachableError)
+
+    def _refused(self, r: Any) -> ServerError:
+        """An error answer as a :class:`ServerError` carrying its status and JSON ``error`` code."""
+        code = None
+        try:
+            body = r.json()
+            code = body.get("error")
+            msg = f"{code}: {body.get('detail')}"
+        except Exception:
+            msg = r.text[:300]
+        return self._fail(f"policy server refused the request ({r.status_code}) — {msg}", status=r.status_code,
+                          code=code if isinstance(code, str) else None)
 
     def health(self) -> dict:
         try:
             r = self._http.get(HEALTH_PATH)
         except self._httpx.HTTPError as exc:
-            raise self._fail(f"policy server unreachable: {type(exc).__name__}: {exc}") from exc
+            raise self._unreachable(exc) from exc
         if r.status_code != 200:
-            raise self._fail(f"health check answered {r.status_code}: {r.text[:200]}")
+            raise self._fail(f"health check answered {r.status_code}: {r.text[:200]}", status=r.status_code)
         return r.json()
 
     def plan(self, jpeg: bytes, *, instruction: str, session: str, reset: bool, step: int,
@@ -65,14 +81,9 @@ class PlanClient:
         except self._httpx.TimeoutException as exc:
             raise self._fail(f"policy server too slow: no answer within the request timeout ({exc})") from exc
         except self._httpx.HTTPError as exc:
-            raise self._fail(f"policy server unreachable: {type(exc).__name__}: {exc}") from exc
+            raise self._unreachable(exc) from exc
         if r.status_code != 200:
-            try:
-                body = r.json()
-                msg = f"{body.get('error')}: {body.get('detail')}"
-            except Exception:
-                msg = r.text[:300]
-            raise self._fail(f"policy server refused the request ({r.status_code}) — {msg}")
+            raise self._refused(r)
         try:
             resp = check_plan_response(r.json())
         except Exception as exc:
