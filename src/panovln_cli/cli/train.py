@@ -150,10 +150,12 @@ def _run(loaded, out, resume) -> None:
     from pathlib import Path
 
     from ..console import console, stdout
+    from ..distributed import world
     from ..training.api import default_out, run_training
+    from ..training.distributed import TRAIN_LAUNCHERS
 
     out_dir = Path(out) if out else default_out(loaded.config)
-    is_main = __import__("os").environ.get("RANK", "0") == "0"
+    is_main = world(launchers=TRAIN_LAUNCHERS).is_main
     with _phase_bars(is_main) as cb:
         result = run_training(loaded, out_dir, resume=resume, progress=cb, command=command_line(),
                               announce=(console.print if is_main else None))

@@ -1,7 +1,7 @@
 """Ranks and local worker processes.
 
-* ``detect_world()``: ``RANK``/``WORLD_SIZE`` (torchrun) or ``SLURM_PROCID``/``SLURM_NTASKS`` (srun);
-  otherwise a single process.
+* ``detect_world()``: (rank, world size, launcher) from :func:`panovln_cli.distributed.world`
+  (torchrun, else SLURM, else a single process).
 * ``spawn_workers()``: ``--workers N`` runs N local processes (``python -m
   panovln_cli.evaluation.worker``), each a rank of a local world writing its own
   ``episodes.rank-R.jsonl``; the parent follows their files for progress and merges at the end.
@@ -19,6 +19,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .. import errors as _errors
+from ..distributed import WORLD_VARS, world
 from ..errors import PanovlnError, SimulatorError
 from ..rundir import record_files
 
@@ -26,19 +27,9 @@ ERROR_FILE = ".rank-{rank}.error.json"
 
 
 def detect_world(environ: dict | None = None) -> tuple[int, int, str]:
-    """(rank, world size, launcher) from the environment."""
-    env = os.environ if environ is None else environ
-    for rk, wk, name in (("RANK", "WORLD_SIZE", "torchrun"), ("SLURM_PROCID", "SLURM_NTASKS", "slurm")):
-        if wk in env and rk in env:
-            try:
-                rank, world = int(env[rk]), int(env[wk])
-            except ValueError:
-                raise _errors.ConfigError(f"{rk}={env[rk]!r} / {wk}={env[wk]!r} are not integers",
-                                          where="environment") from None
-            if world < 1 or not 0 <= rank < world:
-                raise _errors.ConfigError(f"rank {rank} is outside a world of {world}", where="environment")
-            return rank, world, name
-    return 0, 1, "local"
+    """(rank, world size, launcher): :func:`panovln_cli.distributed.world` as a tuple."""
+    w = world(environ)
+    return w.rank, w.size, w.launcher
 
 
 class RecordTail:
@@ -122,7 +113,7 @@ def spawn_workers(run_dir: str | Path, n: int, *, overrides: Sequence[str] = (),
     tail = RecordTail(run_dir)
     procs: list[subprocess.Popen] = []
     env = dict(os.environ)
-    for k in ("RANK", "WORLD_SIZE", "SLURM_PROCID", "SLURM_NTASKS", "LOCAL_RANK"):
+    for k in WORLD_VARS:
         env.pop(k, None)
     env.setdefault("OMP_NUM_THREADS", str(per))
     extra = list(overrides)

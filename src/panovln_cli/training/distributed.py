@@ -1,6 +1,7 @@
 """torch.distributed plumbing: init from torchrun's environment, wrapping, deterministic sharding.
 
-* :func:`init_distributed` reads ``RANK`` / ``WORLD_SIZE`` / ``LOCAL_RANK`` (set by torchrun) and
+* :func:`init_distributed` reads ``RANK`` / ``WORLD_SIZE`` / ``LOCAL_RANK`` (set by torchrun, through
+  :func:`panovln_cli.distributed.world`) and
   initialises the process group — ``nccl`` on CUDA, ``gloo`` on CPU. A plain single process gets
   world size 1 and no process group.
 * :func:`wrap_model` applies DDP (default) or FSDP (for the 4B model).
@@ -11,9 +12,10 @@
 from __future__ import annotations
 
 import logging
-import os
 from dataclasses import dataclass
 from typing import Any
+
+from ..distributed import world
 
 log = logging.getLogger(__name__)
 
@@ -35,14 +37,13 @@ class DistInfo:
         return self.world_size > 1
 
 
+TRAIN_LAUNCHERS = ("torchrun",)  # the process group's env:// rendezvous needs torchrun's variables
+
+
 def env_world() -> tuple[int, int, int]:
     """(rank, world_size, local_rank) from torchrun's variables (0, 1, 0 when absent)."""
-    return (int(os.environ.get("RANK", "0")), int(os.environ.get("WORLD_SIZE", "1")),
-            int(os.environ.get("LOCAL_RANK", "0")))
-
-
-def under_torchrun() -> bool:
-    return "LOCAL_RANK" in os.environ and "WORLD_SIZE" in os.environ
+    w = world(launchers=TRAIN_LAUNCHERS)
+    return w.rank, w.size, w.local_rank
 
 
 def resolve_device(requested: str = "auto", local_rank: int = 0) -> str:

@@ -15,7 +15,7 @@ import sys
 from dataclasses import dataclass
 
 from ..errors import ConfigError
-from .distributed import under_torchrun
+from ..distributed import under_torchrun
 
 
 @dataclass
