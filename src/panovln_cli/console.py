@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 from contextlib import contextmanager
-from typing import Any, Iterator, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 from rich.console import Console
 from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TaskProgressColumn, TextColumn,
@@ -123,6 +123,70 @@ def _plain_progress(description: str, total: int | None) -> Iterator[Any]:
             line(final=finished)
 
     yield update
+
+
+class Tracker:
+    """The library's ``progress(done, total, info)`` callback shown on :func:`progress` bars.
+
+    ``done`` is the absolute count the library reports; the tracker turns it into advances. A bar
+    opens at the first call (after ``on_start``, e.g. a notice printed above it) and closes with
+    :meth:`close` or the ``with`` block.
+
+    * ``description`` set: one bar. ``phases`` > 1: the library runs that many passes that each
+      count from 1 again (video frames, then Rerun frames); the bar counts on, to ``total * phases``.
+    * ``description`` ``None``: one bar per phase named by the info's ``"phase: detail"`` prefix
+      (``train`` without one); a phase's bar closes when ``done`` reaches its ``total``.
+    * ``enabled=False`` (another rank draws the bars): calls do nothing.
+    """
+
+    def __init__(self, description: str | None = None, *, phases: int = 1, enabled: bool = True,
+                 on_start: Callable[[], None] | None = None):
+        self.description = description
+        self.phases = max(1, int(phases))
+        self.enabled = enabled
+        self.on_start = on_start
+        self._bars: dict[str, list[Any]] = {}  # name -> [context, update, last done]
+
+    def __call__(self, done: int, total: int | None, info: str = "") -> None:
+        if not self.enabled:
+            return
+        if self.description is None:
+            name = info.split(":", 1)[0] if ":" in info else "train"
+            self._advance(name, done, total, info.split(":", 1)[-1].strip())
+            if total is not None and done >= total:
+                self._close(name)
+        else:
+            self._advance(self.description, done, None if total is None else total * self.phases, info)
+
+    def _advance(self, name: str, done: int, total: int | None, info: str) -> None:
+        bar = self._bars.get(name)
+        if bar is None:
+            if self.on_start is not None:
+                self.on_start()
+                self.on_start = None
+            ctx = progress(name, total)
+            bar = self._bars[name] = [ctx, ctx.__enter__(), 0]
+        _, update, last = bar
+        if done < last:  # the next phase counts from 1 again
+            last = 0
+        update(advance=done - last, info=info, total=total)
+        bar[2] = done
+
+    def _close(self, name: str) -> None:
+        bar = self._bars.pop(name, None)
+        if bar is not None:
+            bar[0].__exit__(None, None, None)
+
+    def close(self) -> None:
+        """End every open bar (one live display at a time: close one tracker before the next draws)."""
+        for name in list(self._bars):
+            self._close(name)
+
+    def __enter__(self) -> Tracker:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 IDENTITY_COLUMNS = ("run", "trial", "name", "preset")  # values a user copies: folded, never cut

@@ -224,17 +224,9 @@ def replay(
 
     with_video = video or rc.video
     phases = int(with_video) + int(rerun is not None)  # each renders one frame per position
-    bar = None
-    if phases:
-        from ..console import progress
+    from ..console import Tracker
 
-        bar = progress("video frames" if phases == 1 and with_video else "frames", None)
-        update = bar.__enter__()
-
-        def cb(done: int, total: int, info: str) -> None:
-            update(1, info=info, total=total * phases)
-
-    try:
+    with Tracker("video frames" if phases == 1 and with_video else "frames", phases=phases) as cb:
         res = replay_episode(
             inputs[0],
             episode,
@@ -247,9 +239,6 @@ def replay(
             progress=cb if phases else None,
             rerun=rerun,
         )
-    finally:
-        if bar is not None:
-            bar.__exit__(None, None, None)
     for key in ("topdown", "strip", "case", "video", "rerun"):
         if key in res:
             plain(str(res[key]), err=False)
@@ -263,7 +252,7 @@ def replay(
 
 def _html_report(inputs: tuple[str, ...], episodes: str | None, video: bool, scenes_dir: str | None,
                  rc: object, out: str | None) -> None:
-    from ..console import plain, progress
+    from ..console import Tracker, plain
     from ..rundir import RunDir
     from ..replay.report import build_report, parse_episode_bound
 
@@ -275,11 +264,7 @@ def _html_report(inputs: tuple[str, ...], episodes: str | None, video: bool, sce
         )
     bound = parse_episode_bound(episodes)  # bad --episodes fails before any work
     run = RunDir(inputs[0])
-    with progress("report episodes", None) as update:
-
-        def cb(done: int, total: int, info: str) -> None:
-            update(1, info=info, total=total)
-
+    with Tracker("report episodes") as cb:
         res = build_report(run, out, episodes=bound, video=video, scenes_dir=scenes_dir, replay_cfg=rc, progress=cb)
     plain(str(res["index"]), err=False)
     plain(f"report of {res['episodes']} episodes ({res['rendered']} rendered): {res['index']}")

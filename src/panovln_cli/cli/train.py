@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-
 import click
 
 from .common import command_line, config_options, load
@@ -117,46 +115,17 @@ def train(ctx, config, overrides, out, resume, dagger, max_steps, horizon, obser
     _run(loaded, out, resume)
 
 
-@contextmanager
-def _phase_bars(enabled: bool = True):
-    """A ``progress(done, total, "phase: info")`` callback: one console bar per phase."""
-    from ..console import progress
-
-    bars: dict = {}
-
-    def cb(done: int, total: int, info: str) -> None:
-        if not enabled:
-            return
-        phase = info.split(":", 1)[0] if ":" in info else "train"
-        bar = bars.get(phase)
-        if bar is None:
-            ctx = progress(phase, total)
-            bars[phase] = bar = (ctx, ctx.__enter__(), [0])
-        ctx, update, last = bar
-        update(advance=done - last[0], info=info.split(":", 1)[-1].strip(), total=total)
-        last[0] = done
-        if done >= total:
-            ctx.__exit__(None, None, None)
-            bars.pop(phase, None)
-
-    try:
-        yield cb
-    finally:
-        for ctx, _, _ in list(bars.values()):
-            ctx.__exit__(None, None, None)
-
-
 def _run(loaded, out, resume) -> None:
     from pathlib import Path
 
-    from ..console import console, stdout
+    from ..console import Tracker, console, stdout
     from ..distributed import world
     from ..training.api import default_out, run_training
     from ..training.distributed import TRAIN_LAUNCHERS
 
     out_dir = Path(out) if out else default_out(loaded.config)
     is_main = world(launchers=TRAIN_LAUNCHERS).is_main
-    with _phase_bars(is_main) as cb:
+    with Tracker(enabled=is_main) as cb:  # one bar per phase ("render: ...", "train: ...")
         result = run_training(loaded, out_dir, resume=resume, progress=cb, command=command_line(),
                               announce=(console.print if is_main else None))
     if is_main:
@@ -172,10 +141,10 @@ def _run(loaded, out, resume) -> None:
 
 
 def _run_geometry_pretrain(loaded, out, resume) -> None:
-    from ..console import plain, stdout, table
+    from ..console import Tracker, plain, stdout, table
     from ..training.geometry_pretrain import run_geometry_pretrain
 
-    with _phase_bars() as cb:
+    with Tracker() as cb:
         res = run_geometry_pretrain(loaded, out, resume=resume, progress=cb, command=command_line())
     m, v = res.metrics, res.metrics["val_dev"]
     rows = [(name, f"{r['abs_rel']:.4f}", f"{r['rmse_m']:.3f}", f"{100 * r['delta1']:.1f}")
