@@ -16,7 +16,7 @@ from panovln_cli.metrics.nav import SUMMARY_KEYS
 @pytest.fixture
 def runs(monkeypatch, tmp_path):
     eps = episodes(6)
-    monkeypatch.setattr(ev, "load_benchmark", lambda cfg, progress=None, build=True: (eps, None))
+    monkeypatch.setattr(ev, "load_episodes", lambda cfg, progress=None, build=True: (eps, None))
     monkeypatch.setattr(ev, "build_simulator", lambda cfg, scenes_dir: PlaneSim())
     a, b = str(tmp_path / "oracle"), str(tmp_path / "random")
     assert main(["eval", "--policy", "oracle", "--out", a]) == 0
@@ -101,3 +101,11 @@ def test_torn_log_is_reported_not_silently_shortened(runs, capsys):
     cap = capsys.readouterr()
     assert json.loads(cap.out)["runs"][0]["episodes"] == 5
     assert "holds 5 episode record(s) but summary.json counted 6" in cap.err
+
+
+@pytest.mark.parametrize("extra", [[], ["--set", "eval.dtw=exact"], ["-c", "base/cpu"]])
+def test_dtw_with_realworld_is_a_usage_error(extra, tmp_path, capsys):
+    from panovln_cli.cli import main
+
+    assert main(["metrics", "--realworld", str(tmp_path / "TRIAL.jsonl"), "--dtw", "exact", *extra]) == 2
+    assert "--dtw applies to eval runs" in capsys.readouterr().err

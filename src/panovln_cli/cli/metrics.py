@@ -43,13 +43,12 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, config, overrides, ou
     from ..errors import SimulatorError
     from ..metrics import tables
 
-    cfg = load(config, overrides).config
-    if dtw is None and (config is not None or any(o.startswith("eval.dtw=") for o in overrides)):
-        dtw = cfg.eval.dtw
+    if realworld and dtw is not None:
+        raise click.UsageError("--dtw applies to eval runs, not to --realworld trials")
+    loaded = load(config, overrides)
+    cfg = loaded.config
 
     if realworld:
-        if dtw and not config and not overrides:
-            raise click.UsageError("--dtw applies to eval runs, not to --realworld trials")
         from ..metrics.realworld import load_trial, per_setting
 
         trials = [load_trial(p) for p in paths]
@@ -58,15 +57,8 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, config, overrides, ou
                 console.print(f"[yellow]warning:[/] {escape(f'{t.trial}: {w}')}", highlight=False, soft_wrap=True)
         settings = per_setting(trials)
         if fmt == "table":
-            g = tables.trial_grid(trials)
-            stdout.print(table("Real-world execution", [g.label_header, *g.columns],
-                               [[str(r[0])] + [tables._fmt_trial(c, v) for c, v in zip(g.columns, r[1:])]
-                                for r in g.rows]))
-            if any(s.SR is not None or s.NE is not None for s in settings):
-                sg = tables.setting_grid(settings)
-                stdout.print(table("Per setting (operator)", [sg.label_header, *sg.columns],
-                                   [[str(r[0])] + [tables._fmt_trial(c, v) for c, v in zip(sg.columns, r[1:])]
-                                    for r in sg.rows]))
+            for g in tables.trial_grids(trials, settings):
+                stdout.print(table(tables.TRIAL_TITLES[g.label_header], *tables.trial_display_rows(g)))
             text = tables.render_trials(trials, settings, "md")
         else:
             text = tables.render_trials(trials, settings, fmt)
@@ -74,8 +66,9 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, config, overrides, ou
         _write(out, fmt, text)
         return
 
-    from ..metrics.recompute import recompute_run
+    from ..metrics.recompute import dtw_choice, recompute_run
 
+    dtw = dtw_choice(loaded, dtw)
     checks = [recompute_run(p, dtw=dtw, tolerance=cfg.eval.metrics_tolerance) for p in paths]
     disagree = 0
     for c in checks:

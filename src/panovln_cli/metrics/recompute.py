@@ -80,6 +80,17 @@ def _count_notes(run_dir: Path, n: int) -> list[str]:
     return []
 
 
+def dtw_choice(loaded: Any, dtw: DtwMethod | None = None) -> DtwMethod | None:
+    """The DTW method to recompute nDTW/SDTW with: ``dtw`` (``--dtw``) when given; else the config's
+    ``eval.dtw`` when the user chose it (a preset or config file, or a ``--set eval.dtw=…``); else
+    ``None``: each run's own ``eval.dtw`` (what it was evaluated with). ``loaded``: a
+    :class:`~panovln_cli.config.loader.LoadedConfig`."""
+    if dtw is not None:
+        return dtw
+    chosen = bool(loaded.chain) or any(o.split("=", 1)[0].strip() == "eval.dtw" for o in loaded.overrides)
+    return loaded.config.eval.dtw if chosen else None
+
+
 def recompute_run(run: str | Path, *, dtw: DtwMethod | None = None, tolerance: float = 1e-6) -> RunCheck:
     path = Path(run)
     records, run_dir = _records(path)

@@ -201,7 +201,19 @@ def setting_grid(settings: Sequence[SettingResult]) -> Grid:
     return Grid(["trials", "SR", "NE"], [[s.setting, s.trials, s.SR, s.NE] for s in settings], None, "setting")
 
 
-def _fmt_trial(col: str, v: Any) -> str:
+TRIAL_TITLES = {"trial": "Real-world execution", "setting": "Per setting (operator)"}  # by Grid.label_header
+
+
+def trial_grids(trials: Sequence[TrialMetrics], settings: Sequence[SettingResult]) -> list[Grid]:
+    """The per-trial grid (and its mean row), then the per-setting grid when an operator judged any trial."""
+    grids = [trial_grid(trials)]
+    if any(s.SR is not None or s.NE is not None for s in settings):
+        grids.append(setting_grid(settings))
+    return grids
+
+
+def fmt_trial(col: str, v: Any) -> str:
+    """A real-world cell: ``–`` when unknown, counts as integers, else :func:`fmt`."""
     if v is None:
         return "–"
     if col in ("Pauses", "Calls", "trials") and float(v).is_integer():
@@ -214,16 +226,12 @@ def render_trials(trials: Sequence[TrialMetrics], settings: Sequence[SettingResu
 
     if fmt_name == "json":
         return dumps(realworld_json(trials), indent=2) + "\n"
-    grids = [trial_grid(trials)]
-    if any(s.SR is not None or s.NE is not None for s in settings):
-        grids.append(setting_grid(settings))
     parts = []
-    for g in grids:
+    for g in trial_grids(trials, settings):
         if fmt_name == "csv":
             parts.append(render_csv(g))
         else:
-            shown = Grid(g.columns, [[r[0]] + [_fmt_trial(c, v) for c, v in zip(g.columns, r[1:])] for r in g.rows],
-                         g.groups, g.label_header)
+            shown = Grid(g.columns, trial_display_rows(g)[1], g.groups, g.label_header)
             if fmt_name == "md":
                 parts.append(render_md_raw(shown))
             elif fmt_name == "latex":
@@ -249,6 +257,12 @@ def render_latex_raw(grid: Grid) -> str:
     lines += [" & ".join(_latex_escape(str(c)) for c in r) + r" \\" for r in grid.rows]
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
+
+
+def trial_display_rows(grid: Grid) -> tuple[list[str], list[list[str]]]:
+    """Header and string cells of a real-world grid (:func:`trial_grid`, :func:`setting_grid`)."""
+    return ([grid.label_header] + grid.columns,
+            [[r[0]] + [fmt_trial(c, v) for c, v in zip(grid.columns, r[1:])] for r in grid.rows])
 
 
 def display_rows(grid: Grid) -> tuple[list[str], list[list[str]]]:
