@@ -55,28 +55,41 @@ def _batches(spec: str) -> list[int]:
     return ks
 
 
-def policy_batch(args) -> int:
-    """episodes/s of the tiny policy at eval.batch 1 and each K (medians over interleaved repeats).
+def _register_looking_oracle() -> None:
+    from panovln_cli.policy.base import POLICIES, register_policy
 
-    Also times the ``forward`` reference policy (never stops, no model: the simulator's own cost per
-    episode, a ceiling for any batch size) on the same episodes.
-    """
+    class LookingOracle(POLICIES.factory("oracle")):
+        """The oracle, but its observation is rendered at every replan, as for a VLM: no model cost."""
+
+        name = "oracle-looking"
+        needs_observation = True
+
+    register_policy("oracle-looking", LookingOracle)
+
+
+def policy_batch(args) -> int:
+    """episodes/s and steps/s of the tiny policy at eval.batch 1 and each K (medians over interleaved
+    repeats), beside two rows without a model on the same episodes: ``forward`` (never stops, nothing
+    rendered: the simulator's stepping cost) and ``oracle-looking`` (the current ERP and history
+    rendered at every replan like the VLM's: what batching the model cannot remove)."""
     import statistics
 
     from panovln_cli.config import load_config
     from panovln_cli.rundir import read_records
 
+    _register_looking_oracle()
     sizes = sorted({1, *_batches(args.policy_batch)})
-    base = ["policy.name=panovln", f"policy.checkpoint={args.checkpoint}", "cge.strategy=cge", "eval.fsync=false",
-            f"bench.episodes={args.episodes or 8}"]
+    common = ["cge.strategy=cge", "eval.fsync=false", f"bench.episodes={args.episodes or 8}"]
     if args.data:
-        base.append(f"bench.synthetic_dir={args.data}")
+        common.append(f"bench.synthetic_dir={args.data}")
+    base = ["policy.name=panovln", f"policy.checkpoint={args.checkpoint}", *common]
     tmp = Path(tempfile.mkdtemp(prefix="bench-eval-batch-"))
     print(f"cores: {os.cpu_count()}  load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     _run(load_config("base/cpu", base + ["bench.episodes=1", "eval.batch=1"]), tmp / "warm")
-    rates: dict[str, list[float]] = {str(b): [] for b in sizes}
-    rates["forward"] = []
+    rows: dict[str, list[tuple[float, float]]] = {}  # label -> [(episodes/s, steps/s)]
     actions: dict[int, dict] = {}
+    plain = [] if args.skip_forward else [("forward", ["policy.name=forward"]),
+                                           ("oracle-looking", ["policy.name=oracle-looking"])]
     for r in range(max(1, args.repeat)):
         for b in sizes:
             out = tmp / f"b{b}-{r}"
@@ -84,24 +97,24 @@ def policy_batch(args) -> int:
             recs = read_records(out)
             calls = sum(len(x["plans"]) for x in recs.values())
             actions[b] = {i: x["actions"] for i, x in recs.items()}
-            rates[str(b)].append(n / dt)
+            rows.setdefault(f"batch {b}", []).append((n / dt, steps / dt))
             print(f"batch {b:3d} (repeat {r}): {n} ep, {steps} steps, {calls} calls, {renders} renders in {dt:7.2f} s"
-                  f"  {n / dt:.3f} ep/s  {calls / dt:6.1f} calls/s  SR {s.SR:.1f}", flush=True)
-        if not args.skip_forward:
-            fwd = [x for x in base if not x.startswith(("policy.checkpoint", "policy.name"))] + ["policy.name=forward"]
-            dt, n, steps, _, s = _run(load_config("base/cpu", fwd), tmp / f"forward-{r}")
-            rates["forward"].append(n / dt)
-            print(f"forward (no model, never stops) (repeat {r}): {n} ep, {steps} steps in {dt:7.2f} s"
-                  f"  {n / dt:.3f} ep/s", flush=True)
-    m1 = statistics.median(rates["1"])
-    print("\nmedian episodes/s (speed-up over batch 1):")
+                  f"  {n / dt:.3f} ep/s  {steps / dt:6.1f} steps/s  {calls / dt:6.1f} calls/s  SR {s.SR:.1f}", flush=True)
+        for label, extra in plain:
+            dt, n, steps, renders, s = _run(load_config("base/cpu", common + extra), tmp / f"{label}-{r}")
+            rows.setdefault(label, []).append((n / dt, steps / dt))
+            print(f"{label} (no model) (repeat {r}): {n} ep, {steps} steps, {renders} renders in {dt:7.2f} s"
+                  f"  {n / dt:.3f} ep/s  {steps / dt:6.1f} steps/s", flush=True)
+    med = {k: (statistics.median(x[0] for x in v), statistics.median(x[1] for x in v)) for k, v in rows.items()}
+    e1 = med["batch 1"][0]
+    print("\nmedians (speed-up in episodes/s over batch 1):")
     for b in sizes:
-        mb = statistics.median(rates[str(b)])
-        same = actions[b] == actions[1]
-        print(f"  batch {b:3d}: {mb:.3f} ep/s  {mb / m1:5.2f}x  same actions as batch 1: {same}")
-    if rates["forward"]:
-        mf = statistics.median(rates["forward"])
-        print(f"  forward : {mf:.3f} ep/s  (simulator only; {mf / m1:.1f}x batch 1)")
+        e, st = med[f"batch {b}"]
+        print(f"  batch {b:3d}: {e:.3f} ep/s  {st:7.1f} steps/s  {e / e1:5.2f}x  same actions as batch 1: "
+              f"{actions[b] == actions[1]}")
+    for label, _ in plain:
+        e, st = med[label]
+        print(f"  {label:14s} {e:.3f} ep/s  {st:7.1f} steps/s  (no model)")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}  (shared machine: noisy timings)")
     shutil.rmtree(tmp, ignore_errors=True)
     return 0
@@ -115,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-workers", action="store_true")
     ap.add_argument("--policy-batch", default=None, metavar="K[,K...]",
                     help="episodes/s of the tiny PanoVLN checkpoint at eval.batch 1 and each K (e.g. 2,4,8,16)")
-    ap.add_argument("--skip-forward", action="store_true", help="--policy-batch: skip the forward-policy row")
+    ap.add_argument("--skip-forward", action="store_true", help="--policy-batch: skip the rows without a model")
     ap.add_argument("--checkpoint", default="checkpoints/tiny-synthetic")
     ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions (--policy-batch)")
     args = ap.parse_args(argv)
@@ -123,14 +136,8 @@ def main(argv: list[str] | None = None) -> int:
         return policy_batch(args)
 
     from panovln_cli.config import load_config
-    from panovln_cli.evaluation.reference import OraclePolicy
-    from panovln_cli.policy.base import register_policy
 
-    class LookingOracle(OraclePolicy):
-        name = "oracle-looking"
-        needs_observation = True
-
-    register_policy("oracle-looking", LookingOracle)
+    _register_looking_oracle()
     base = ["policy.name=oracle", "cge.strategy=cge", f"sim.erp_height={args.height}"]
     if args.episodes:
         base.append(f"bench.episodes={args.episodes}")
