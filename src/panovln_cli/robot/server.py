@@ -13,6 +13,7 @@ import hmac
 import json
 import logging
 import os
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ConfigError, ServerError
@@ -112,79 +113,186 @@ def _token_from_cfg(cfg: Any) -> str | None:
     return token
 
 
-def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str | None = None,
-               service: PlanService | None = None) -> Any:
-    """Build the FastAPI app around one loaded policy. ``token`` defaults to ``$robot.token_env``."""
-    from fastapi import FastAPI, Request
-    from fastapi.exceptions import RequestValidationError
+def _err(status: int, error: str, detail: str) -> Any:
     from fastapi.responses import JSONResponse
-    from pydantic import ValidationError
-    from starlette.concurrency import run_in_threadpool
+
+    return JSONResponse({"error": error, "detail": detail}, status_code=status)
+
+
+def _install_error_handlers(app: Any) -> None:
+    """Every failure answers the DESIGN §4.6 JSON ``{"error", "detail"}``; the server keeps serving."""
+    from fastapi import Request
+    from fastapi.exceptions import RequestValidationError
     from starlette.exceptions import HTTPException as StarletteHTTPException
 
-    svc = service or PlanService(policy, cfg, model_id=model_id)
-    token = token if token is not None else _token_from_cfg(cfg)
-    limit = int(cfg.robot.max_request_mb * 1024 * 1024)
-    max_pixels = int(cfg.robot.max_pixels)
-    max_frames = int(cfg.robot.max_frames_per_call)
-    app = FastAPI(title="panovln policy server", version="1", docs_url=None, redoc_url=None,
-                  openapi_url="/openapi.json")
-    app.state.service = svc
-    schema = openapi_schema(cfg, auth=token is not None)
-    app.openapi = lambda: schema  # the hand-written contract (the routes read the form themselves)
-
-    def err(status: int, error: str, detail: str) -> JSONResponse:
-        return JSONResponse({"error": error, "detail": detail}, status_code=status)
-
     @app.exception_handler(ProtocolError)
-    async def _protocol(_: Request, exc: ProtocolError) -> JSONResponse:
-        return err(exc.status, exc.error, exc.detail)
+    async def _protocol(_: Request, exc: ProtocolError) -> Any:
+        return _err(exc.status, exc.error, exc.detail)
 
     @app.exception_handler(RequestValidationError)
-    async def _validation(_: Request, exc: RequestValidationError) -> JSONResponse:
-        return err(422, "invalid request", _describe(exc.errors()))
+    async def _validation(_: Request, exc: RequestValidationError) -> Any:
+        return _err(422, "invalid request", _describe(exc.errors()))
 
     @app.exception_handler(StarletteHTTPException)
-    async def _http(_: Request, exc: StarletteHTTPException) -> JSONResponse:
+    async def _http(_: Request, exc: StarletteHTTPException) -> Any:
         names = {404: "not found", 405: "method not allowed"}
-        resp = err(exc.status_code, names.get(exc.status_code, "http error"), str(exc.detail))
+        resp = _err(exc.status_code, names.get(exc.status_code, "http error"), str(exc.detail))
         for name, value in (exc.headers or {}).items():  # e.g. the 405's Allow
             resp.headers[name] = value
         return resp
 
     @app.exception_handler(Exception)
-    async def _internal(_: Request, exc: Exception) -> JSONResponse:  # the server keeps serving
+    async def _internal(_: Request, exc: Exception) -> Any:  # the server keeps serving
         log.exception("request failed")
-        return err(500, "internal error", f"{type(exc).__name__}: {exc}")
+        return _err(500, "internal error", f"{type(exc).__name__}: {exc}")
 
-    def check_auth(request: Request) -> None:
-        if token is None:
-            return
-        got = request.headers.get("authorization", "")
-        scheme, _, value = got.partition(" ")
-        if scheme.lower() != "bearer" or not hmac.compare_digest(value.strip().encode(), token.encode()):
-            raise ProtocolError("unauthorized", "missing or wrong bearer token (header 'Authorization: "
-                                "Bearer <token>')", 401)
 
-    def too_many_frames(n: int | None) -> ProtocolError:
-        got = f"{n}" if n is not None else f"more than {max_frames}"
-        return ProtocolError("too many frames", f"the call sent {got} 'frames' parts, more than "
-                             f"robot.max_frames_per_call = {max_frames}; call the server more often (fewer "
-                             "actions executed between calls) or raise the limit", 422)  # a maxItems violation
+@dataclass(frozen=True)
+class _Limits:
+    token: str | None
+    body: int  # bytes, 0 = no limit
+    max_pixels: int
+    max_frames: int
 
-    async def read_form(request: Request) -> Any:
-        ctype = request.headers.get("content-type", "")
-        if not ctype.startswith(("multipart/form-data", "application/x-www-form-urlencoded")):
-            raise ProtocolError("invalid request", "send a multipart/form-data body with the fields "
-                                "image, instruction, session, reset, step (and optional frames)", 415)
-        try:  # image + the frames allowed + one more, so that one too many is told apart from a flood
-            return await request.form(max_files=max_frames + 2, max_fields=16, max_part_size=limit or 1024 * 1024)
-        except ProtocolError:  # the body limit (413) on a streamed body
+
+def _check_auth(request: Any, token: str | None) -> None:
+    if token is None:
+        return
+    got = request.headers.get("authorization", "")
+    scheme, _, value = got.partition(" ")
+    if scheme.lower() != "bearer" or not hmac.compare_digest(value.strip().encode(), token.encode()):
+        raise ProtocolError("unauthorized", "missing or wrong bearer token (header 'Authorization: "
+                            "Bearer <token>')", 401)
+
+
+def _too_many_frames(n: int | None, max_frames: int) -> ProtocolError:
+    got = f"{n}" if n is not None else f"more than {max_frames}"
+    return ProtocolError("too many frames", f"the call sent {got} 'frames' parts, more than "
+                         f"robot.max_frames_per_call = {max_frames}; call the server more often (fewer "
+                         "actions executed between calls) or raise the limit", 422)  # a maxItems violation
+
+
+async def _read_form(request: Any, lim: _Limits) -> Any:
+    ctype = request.headers.get("content-type", "")
+    if not ctype.startswith(("multipart/form-data", "application/x-www-form-urlencoded")):
+        raise ProtocolError("invalid request", "send a multipart/form-data body with the fields "
+                            "image, instruction, session, reset, step (and optional frames)", 415)
+    try:  # image + the frames allowed + one more, so that one too many is told apart from a flood
+        return await request.form(max_files=lim.max_frames + 2, max_fields=16,
+                                  max_part_size=lim.body or 1024 * 1024)
+    except ProtocolError:  # the body limit (413) on a streamed body
+        raise
+    except Exception as exc:  # malformed multipart
+        if "too many files" in str(exc).lower():
+            raise _too_many_frames(None, lim.max_frames) from exc
+        raise ProtocolError("invalid request", f"cannot parse the form: {exc}", 400) from exc
+
+
+def _is_file(part: Any) -> bool:
+    return not isinstance(part, str) and hasattr(part, "read")
+
+
+def _plan_form(form: Any, lim: _Limits) -> tuple[PlanRequest, Any, list[Any]]:
+    """The ``/v1/plan`` form checked field by field: (request, image part, frames parts)."""
+    from pydantic import ValidationError
+
+    missing = [f for f in ("image", *FORM_FIELDS) if f not in form and f != "reset"]
+    if missing:
+        raise ProtocolError("missing fields", f"the form lacks: {', '.join(missing)}", 422)
+    images = form.getlist("image")
+    if len(images) != 1:
+        raise ProtocolError("invalid image", f"send exactly one 'image' part (got {len(images)}); the "
+                            "observations before it go in 'frames'", 422)
+    if not _is_file(images[0]):
+        raise ProtocolError("invalid image", "'image' must be a file part (JPEG)", 422)
+    frame_parts = form.getlist("frames")
+    if len(frame_parts) > lim.max_frames:
+        raise _too_many_frames(len(frame_parts), lim.max_frames)
+    if not all(_is_file(f) for f in frame_parts):
+        raise ProtocolError("invalid frames", "'frames' must be file parts (JPEG), one per observation", 422)
+    values = {f: form.get(f) for f in FORM_FIELDS}
+    if any(v is not None and not isinstance(v, str) for v in values.values()):
+        raise ProtocolError("invalid request", "instruction, session, reset and step are text fields", 422)
+    try:
+        step = int(str(values["step"]).strip())
+    except ValueError:
+        raise ProtocolError("bad step", f"'step' must be an integer, got {values['step']!r}", 422) from None
+    try:
+        req = PlanRequest(instruction=values["instruction"], session=values["session"],
+                          reset=parse_bool(values["reset"] or "false"), step=step)
+    except ValidationError as exc:
+        raise ProtocolError("invalid request", _describe(exc.errors()), 422) from None
+    return req, images[0], frame_parts
+
+
+async def _plan(request: Any, svc: PlanService, lim: _Limits) -> Any:
+    from starlette.concurrency import run_in_threadpool
+
+    _check_auth(request, lim.token)
+    req, image_part, frame_parts = _plan_form(await _read_form(request, lim), lim)
+    data = await image_part.read()
+    frame_data = [await f.read() for f in frame_parts]
+    names = [f"'frames' part {k} (0-based, oldest first)" for k in range(len(frame_data))]
+    check_jpeg(data, lim.max_pixels)  # every header (image, then frames) before any pixel is decoded
+    for blob, name in zip(frame_data, names):
+        check_jpeg(blob, lim.max_pixels, name)
+
+    def decode_and_plan() -> Any:  # one thread hop
+        from ..erp import resize
+
+        # each frame is shrunk to the history size as soon as it is decoded: one full-size frame
+        # in memory at a time, whatever the count (service.plan's own resize is then a no-op)
+        frames = [resize(decode_jpeg(blob, lim.max_pixels, name), *svc.history_size)
+                  for blob, name in zip(frame_data, names)]
+        return svc.plan(req, decode_jpeg(data, lim.max_pixels), frames)
+
+    resp = await run_in_threadpool(decode_and_plan)
+    return resp.model_dump(exclude_none=True)
+
+
+async def _reset_session(request: Any, lim: _Limits) -> str:
+    """The session named by a ``/v1/reset`` body (JSON or form), checked like ``/v1/plan``'s."""
+    from pydantic import ValidationError
+
+    _check_auth(request, lim.token)
+    ctype = request.headers.get("content-type", "")
+    session = None
+    if ctype.startswith("application/json"):
+        try:
+            body = await request.json()
+        except ProtocolError:
             raise
-        except Exception as exc:  # malformed multipart
-            if "too many files" in str(exc).lower():
-                raise too_many_frames(None) from exc
-            raise ProtocolError("invalid request", f"cannot parse the form: {exc}", 400) from exc
+        except Exception:  # noqa: BLE001 - any decode failure is the client's 400
+            raise ProtocolError("invalid request", "the body is not valid JSON", 400) from None
+        session = body.get("session") if isinstance(body, dict) else None
+    else:
+        form = await _read_form(request, lim)
+        session = form.get("session")
+    if session is None:
+        raise ProtocolError("missing fields", "the request lacks 'session'", 422)
+    if not isinstance(session, str):
+        raise ProtocolError("invalid request", "'session' must be a text field", 422)
+    try:
+        return ResetRequest(session=session).session  # the same rule as /v1/plan
+    except ValidationError as exc:
+        raise ProtocolError("invalid request", _describe(exc.errors()), 422) from None
+
+
+def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str | None = None,
+               service: PlanService | None = None) -> Any:
+    """Build the FastAPI app around one loaded policy. ``token`` defaults to ``$robot.token_env``."""
+    from fastapi import FastAPI, Request
+
+    svc = service or PlanService(policy, cfg, model_id=model_id)
+    token = token if token is not None else _token_from_cfg(cfg)
+    lim = _Limits(token=token, body=int(cfg.robot.max_request_mb * 1024 * 1024),
+                  max_pixels=int(cfg.robot.max_pixels), max_frames=int(cfg.robot.max_frames_per_call))
+    app = FastAPI(title="panovln policy server", version="1", docs_url=None, redoc_url=None,
+                  openapi_url="/openapi.json")
+    app.state.service = svc
+    schema = openapi_schema(cfg, auth=token is not None)
+    app.openapi = lambda: schema  # the hand-written contract (the routes read the form themselves)
+    _install_error_handlers(app)
 
     @app.get(HEALTH_PATH)
     async def health() -> dict:
@@ -192,82 +300,15 @@ def create_app(policy: Any, cfg: Any, *, model_id: str | None = None, token: str
 
     @app.post(PLAN_PATH)
     async def plan(request: Request) -> Any:
-        check_auth(request)
-        form = await read_form(request)
-        missing = [f for f in ("image", *FORM_FIELDS) if f not in form and f != "reset"]
-        if missing:
-            raise ProtocolError("missing fields", f"the form lacks: {', '.join(missing)}", 422)
-        images = form.getlist("image")
-        if len(images) != 1:
-            raise ProtocolError("invalid image", f"send exactly one 'image' part (got {len(images)}); the "
-                                "observations before it go in 'frames'", 422)
-        image_part = images[0]
-        if isinstance(image_part, str) or not hasattr(image_part, "read"):
-            raise ProtocolError("invalid image", "'image' must be a file part (JPEG)", 422)
-        frame_parts = form.getlist("frames")
-        if len(frame_parts) > max_frames:
-            raise too_many_frames(len(frame_parts))
-        if any(isinstance(f, str) or not hasattr(f, "read") for f in frame_parts):
-            raise ProtocolError("invalid frames", "'frames' must be file parts (JPEG), one per observation", 422)
-        values = {f: form.get(f) for f in FORM_FIELDS}
-        if any(v is not None and not isinstance(v, str) for v in values.values()):
-            raise ProtocolError("invalid request", "instruction, session, reset and step are text fields", 422)
-        try:
-            step = int(str(values["step"]).strip())
-        except ValueError:
-            raise ProtocolError("bad step", f"'step' must be an integer, got {values['step']!r}", 422) from None
-        try:
-            req = PlanRequest(instruction=values["instruction"], session=values["session"],
-                              reset=parse_bool(values["reset"] or "false"), step=step)
-        except ValidationError as exc:
-            raise ProtocolError("invalid request", _describe(exc.errors()), 422) from None
-        data = await image_part.read()
-        frame_data = [await f.read() for f in frame_parts]
-        names = [f"'frames' part {k} (0-based, oldest first)" for k in range(len(frame_data))]
-        check_jpeg(data, max_pixels)  # every header (image, then frames) before any pixel is decoded
-        for blob, name in zip(frame_data, names):
-            check_jpeg(blob, max_pixels, name)
-
-        def decode_and_plan() -> Any:  # one thread hop
-            from ..erp import resize
-
-            # each frame is shrunk to the history size as soon as it is decoded: one full-size frame
-            # in memory at a time, whatever the count (service.plan's own resize is then a no-op)
-            frames = [resize(decode_jpeg(blob, max_pixels, name), *svc.history_size)
-                      for blob, name in zip(frame_data, names)]
-            return svc.plan(req, decode_jpeg(data, max_pixels), frames)
-
-        resp = await run_in_threadpool(decode_and_plan)
-        return resp.model_dump(exclude_none=True)
+        return await _plan(request, svc, lim)
 
     @app.post(RESET_PATH)
     async def reset(request: Request) -> Any:
-        check_auth(request)
-        ctype = request.headers.get("content-type", "")
-        session = None
-        if ctype.startswith("application/json"):
-            try:
-                body = await request.json()
-            except ProtocolError:
-                raise
-            except Exception:  # noqa: BLE001 - any decode failure is the client's 400
-                raise ProtocolError("invalid request", "the body is not valid JSON", 400) from None
-            session = body.get("session") if isinstance(body, dict) else None
-        else:
-            form = await read_form(request)
-            session = form.get("session")
-        if session is None:
-            raise ProtocolError("missing fields", "the request lacks 'session'", 422)
-        if not isinstance(session, str):
-            raise ProtocolError("invalid request", "'session' must be a text field", 422)
-        try:
-            session = ResetRequest(session=session).session  # the same rule as /v1/plan
-        except ValidationError as exc:
-            raise ProtocolError("invalid request", _describe(exc.errors()), 422) from None
+        session = await _reset_session(request, lim)
         existed = svc.reset(session)
         return ResetResponse(session=session, existed=existed).model_dump()
 
-    return BodyLimitMiddleware(app, limit) if limit else app
+    return BodyLimitMiddleware(app, lim.body) if lim.body else app
 
 
 def _describe(errors: list[dict]) -> str:
