@@ -69,34 +69,12 @@ def _load_frames(tl: TrialTimeline, folder: Path, n: int) -> list[tuple[int, Any
     return out
 
 
-def render_trial(
-    path: str | Path, trial: str | Path, *, frame: Frame = "auto", dpi: int = 120, markers: int = 4
-) -> dict:
-    """Write the trial figure; returns ``{"path", "metrics", "pauses"}``."""
-    from matplotlib.lines import Line2D
+def _draw_timeline(ax: Any, tl: TrialTimeline) -> int:
+    """Policy waits, motion and stops over time; returns the number of pauses."""
     from matplotlib.patches import Patch
 
-    from ..metrics.realworld import PAUSE_THRESHOLD_S, timeline_metrics
+    from ..metrics.realworld import PAUSE_THRESHOLD_S
 
-    trial = Path(trial)
-    tl = parse_trial(read_trial(trial), str(trial))
-    m = timeline_metrics(tl, str(trial))
-
-    shots = _load_frames(tl, trial.parent, markers)
-    strip_h = 2.2 if shots else 0.0
-    FH = 4.6 + strip_h
-    fig = style.new_figure(13.0, FH, dpi=dpi)
-    gs = fig.add_gridspec(
-        1,
-        2,
-        width_ratios=[2.4, 1.0],
-        left=0.07,
-        right=0.98,
-        top=1 - 0.92 / FH,
-        bottom=(strip_h + 0.64) / FH,
-        wspace=0.18,
-    )
-    ax = fig.add_subplot(gs[0, 0])
     rows = {"policy wait": 2, "motion": 1, "stationary": 0}
     waits = [(tq, (tr if tr is not None else tl.t1) - tq) for _, tq, tr, _, _ in tl.calls]
     ax.broken_barh(waits, (2 - 0.35, 0.7), facecolors=WAIT_COLOR)
@@ -127,35 +105,46 @@ def render_trial(
         fontsize=8,
         frameon=False,
     )
+    return len(pauses)
 
-    ax2 = fig.add_subplot(gs[0, 1])
+
+def _draw_headings(ax2: Any, tl: TrialTimeline, a: int, b: int, up: str) -> None:
+    """About a dozen heading arrows along the odometry path."""
+    P = tl.poses
+    ok = np.isfinite(tl.yaws)
+    if ok.any():
+        step = max(1, int(ok.sum() // 12))
+        idx = np.flatnonzero(ok)[::step]
+        L = 0.06 * max(float(np.ptp(P[:, a])), float(np.ptp(P[:, b])), 1.0)
+        y = tl.yaws[idx]
+        if up == "z":  # odometry: yaw counter-clockwise from +x
+            dx, dy = np.cos(y), np.sin(y)
+        else:  # habitat: heading 0 along -Z, positive left
+            dx, dy = -np.sin(y), -np.cos(y)
+        ax2.quiver(
+            P[idx, a],
+            P[idx, b],
+            dx * L,
+            dy * L,
+            angles="xy",
+            scale_units="xy",
+            scale=1,
+            color="#333333",
+            width=0.006,
+        )
+
+
+def _draw_odometry(ax2: Any, tl: TrialTimeline, frame: Frame, shots: list) -> None:
+    """The odometry path (start, end, headings) with the numbered frame markers."""
+    from matplotlib.lines import Line2D
+
     a, b, up = plane_axes(tl.poses, frame)
     if len(tl.poses):
         P = tl.poses
         ax2.plot(P[:, a], P[:, b], color=MOTION_COLOR, lw=style.LINE_WIDTH, solid_capstyle="round")
         ax2.plot([P[0, a]], [P[0, b]], "o", color="black", ms=8, label="start")
         ax2.plot([P[-1, a]], [P[-1, b]], "s", color=MOTION_COLOR, mec="black", ms=8, label="end")
-        ok = np.isfinite(tl.yaws)
-        if ok.any():
-            step = max(1, int(ok.sum() // 12))
-            idx = np.flatnonzero(ok)[::step]
-            L = 0.06 * max(float(np.ptp(P[:, a])), float(np.ptp(P[:, b])), 1.0)
-            y = tl.yaws[idx]
-            if up == "z":  # odometry: yaw counter-clockwise from +x
-                dx, dy = np.cos(y), np.sin(y)
-            else:  # habitat: heading 0 along -Z, positive left
-                dx, dy = -np.sin(y), -np.cos(y)
-            ax2.quiver(
-                P[idx, a],
-                P[idx, b],
-                dx * L,
-                dy * L,
-                angles="xy",
-                scale_units="xy",
-                scale=1,
-                color="#333333",
-                width=0.006,
-            )
+        _draw_headings(ax2, tl, a, b, up)
         if up == "y":
             ax2.invert_yaxis()  # +Z downwards, as in the simulator's maps
         ax2.legend(
@@ -179,6 +168,9 @@ def render_trial(
     ax2.set_title("odometry", fontsize=style.FONT_SIZE)
     ax2.grid(alpha=0.3)
 
+
+def _draw_header(fig: Any, trial: Path, m: Any, FH: float) -> None:
+    """Title (trial, setting, end, judgement), the metrics line and the instruction."""
     head = f"trial {trial.name}"
     if m.setting:
         head += f" · {m.setting}"
@@ -198,6 +190,10 @@ def render_trial(
     if m.instruction:
         instr = m.instruction if len(m.instruction) < 150 else m.instruction[:147] + "…"
         fig.text(0.07, 1 - 0.63 / FH, f"“{instr}”", fontsize=8.5, style="italic", va="top")
+
+
+def _draw_shots(fig: Any, shots: list, markers: int, FH: float) -> None:
+    """The numbered observation frames along the bottom."""
     for j, (num, k, t, img) in enumerate(shots):
         w_in = (13.0 - 0.9 - 0.3 - 0.15 * (markers - 1)) / max(markers, 1)
         h_in = min(1.8, w_in * img.shape[0] / max(img.shape[1], 1))
@@ -217,5 +213,35 @@ def render_trial(
             fontweight="bold",
             bbox={"boxstyle": "circle,pad=0.25", "facecolor": "white", "edgecolor": "black"},
         )
+
+
+def render_trial(
+    path: str | Path, trial: str | Path, *, frame: Frame = "auto", dpi: int = 120, markers: int = 4
+) -> dict:
+    """Write the trial figure; returns ``{"path", "metrics", "pauses"}``."""
+    from ..metrics.realworld import timeline_metrics
+
+    trial = Path(trial)
+    tl = parse_trial(read_trial(trial), str(trial))
+    m = timeline_metrics(tl, str(trial))
+
+    shots = _load_frames(tl, trial.parent, markers)
+    strip_h = 2.2 if shots else 0.0
+    FH = 4.6 + strip_h
+    fig = style.new_figure(13.0, FH, dpi=dpi)
+    gs = fig.add_gridspec(
+        1,
+        2,
+        width_ratios=[2.4, 1.0],
+        left=0.07,
+        right=0.98,
+        top=1 - 0.92 / FH,
+        bottom=(strip_h + 0.64) / FH,
+        wspace=0.18,
+    )
+    pauses = _draw_timeline(fig.add_subplot(gs[0, 0]), tl)
+    _draw_odometry(fig.add_subplot(gs[0, 1]), tl, frame, shots)
+    _draw_header(fig, trial, m, FH)
+    _draw_shots(fig, shots, markers, FH)
     out = style.save_figure(fig, path)
-    return {"path": out, "metrics": m, "pauses": len(pauses), "timeline": tl, "frames": len(shots)}
+    return {"path": out, "metrics": m, "pauses": pauses, "timeline": tl, "frames": len(shots)}
