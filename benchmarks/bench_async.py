@@ -70,8 +70,9 @@ def main() -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "robot"))
     from robot_helpers import LiveServer
 
+    from panovln_cli.bench import load_episodes
     from panovln_cli.config import load_config
-    from panovln_cli.evaluation.evaluate import build_policy, build_simulator, load_benchmark
+    from panovln_cli.evaluation.evaluate import build_policy, build_simulator
     from panovln_cli.io import read_jsonl
     from panovln_cli.metrics.realworld import load_trial, mean_of
     from panovln_cli.robot.client import run_trial
@@ -88,7 +89,7 @@ def main() -> None:
     if a.fixed:
         sets += ["cge.strategy=fixed", f"cge.fixed_k={a.fixed}"]
     cfg = load_config("base/cpu", sets).config
-    episodes, scenes_dir = load_benchmark(cfg)
+    episodes, scenes_dir = load_episodes(cfg)
     episodes = episodes[: a.episodes]
     out = Path(tempfile.mkdtemp(prefix="bench-async-trials-"))
     results: dict[str, list] = {"sync": [], "async": []}

@@ -1,4 +1,5 @@
-"""VLN-CE episode files: round trips (R2R-CE and RxR-CE flavours), validation errors, paths."""
+"""VLN-CE episode files (bench/format.py): round trips (R2R-CE and RxR-CE flavours), validation errors;
+benchmark paths (bench/paths.py) and RxR-CE language selection through ``load_episodes(cfg)``."""
 
 from __future__ import annotations
 
@@ -10,15 +11,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from panovln_cli.episodes import (
-    Episode,
-    Goal,
-    benchmark_paths,
-    gt_path_for,
-    load_episodes,
-    load_vocab,
-    save_episodes,
-)
+from panovln_cli.bench.format import Episode, Goal, gt_path_for, load_vocab, read_episodes, save_episodes
+from panovln_cli.bench.paths import benchmark_paths
 from panovln_cli.errors import DataError
 
 
@@ -44,7 +38,7 @@ def test_r2r_round_trip_keeps_ids_vocab_gt_and_unknown_fields(tmp_path):
     p = _write(tmp_path / "val_unseen" / "val_unseen.json.gz",
                {"episodes": [_raw(1, custom={"a": 1}), _raw(2)], "instruction_vocab": vocab})
     _write(gt_path_for(p), {"1": {"actions": [1, 1, 2, 0], "locations": [[1, 0.1, -2]] * 4, "forward_steps": 2}})
-    eps = load_episodes(p)
+    eps = read_episodes(p)
     assert [e.episode_id for e in eps] == ["1", "2"]
     assert eps[0].gt_actions == [1, 1, 2, 0] and len(eps[0].gt_locations) == 4
     assert eps[1].gt_actions is None
@@ -60,7 +54,7 @@ def test_r2r_round_trip_keeps_ids_vocab_gt_and_unknown_fields(tmp_path):
     assert raw["episodes"][0]["custom"] == {"a": 1} and raw["instruction_vocab"] == vocab
     gt = json.loads(gzip.decompress(gt_path.read_bytes()))
     assert set(gt) == {"1"} and gt["1"]["forward_steps"] == 2
-    again = load_episodes(ep_path)
+    again = read_episodes(ep_path)
     assert again[0].gt_actions == eps[0].gt_actions
     np.testing.assert_allclose(again[0].start_rotation, eps[0].start_rotation)
 
@@ -70,7 +64,7 @@ def test_rxr_flavour_string_ids_language_no_vocab(tmp_path):
                                     "instruction_id": 44, "annotator_id": 3})
     p = _write(tmp_path / "val_unseen_guide.json.gz", {"episodes": [raw]})
     _write(tmp_path / "val_unseen_guide_gt.json.gz", {"rx-9": {"actions": [0], "locations": [[1, 0.1, -2]]}})
-    (ep,) = load_episodes(p)
+    (ep,) = read_episodes(p)
     assert ep.language == "de-DE" and ep.extra["instruction"]["instruction_id"] == 44
     assert ep.gt_actions == [0]
     assert load_vocab(p) is None
@@ -100,7 +94,7 @@ def test_bad_episode_names_file_id_and_field(tmp_path, mutate, field):
     mutate(bad)
     p = _write(tmp_path / "s.json.gz", {"episodes": [_raw(3), bad]})
     with pytest.raises(DataError) as ei:
-        load_episodes(p)
+        read_episodes(p)
     msg = str(ei.value)
     assert str(p) in msg and "17" in msg and f"'{field}'" in msg and "fix:" in msg
 
@@ -108,29 +102,29 @@ def test_bad_episode_names_file_id_and_field(tmp_path, mutate, field):
 def test_unknown_scene_rejected_when_scenes_dir_given(tmp_path):
     p = _write(tmp_path / "s.json.gz", {"episodes": [_raw(4)]})
     with pytest.raises(DataError, match="unknown scene"):
-        load_episodes(p, scenes_dir=tmp_path / "scenes")
-    assert load_episodes(p, scenes_dir=tmp_path / "scenes", check_scenes=False)
+        read_episodes(p, scenes_dir=tmp_path / "scenes")
+    assert read_episodes(p, scenes_dir=tmp_path / "scenes", check_scenes=False)
     (tmp_path / "scenes" / "mp3d" / "abc").mkdir(parents=True)
     (tmp_path / "scenes" / "mp3d" / "abc" / "abc.glb").write_bytes(b"x")
-    assert load_episodes(p, scenes_dir=tmp_path / "scenes")[0].scene_id == "mp3d/abc/abc.glb"
+    assert read_episodes(p, scenes_dir=tmp_path / "scenes")[0].scene_id == "mp3d/abc/abc.glb"
 
 
 def test_duplicate_ids_bad_gt_and_missing_files(tmp_path):
     p = _write(tmp_path / "s.json.gz", {"episodes": [_raw(1), _raw(1)]})
     with pytest.raises(DataError, match="not unique"):
-        load_episodes(p)
+        read_episodes(p)
     p = _write(tmp_path / "t.json.gz", {"episodes": [_raw(1)]})
     _write(tmp_path / "t_gt.json.gz", {"1": {"actions": [1, 7]}})
     with pytest.raises(DataError, match="action ids"):
-        load_episodes(p)
-    assert load_episodes(p, gt_path=None)[0].gt_actions is None
+        read_episodes(p)
+    assert read_episodes(p, gt_path=None)[0].gt_actions is None
     with pytest.raises(DataError, match="ground-truth file not found"):
-        load_episodes(p, gt_path=tmp_path / "nope_gt.json.gz")
+        read_episodes(p, gt_path=tmp_path / "nope_gt.json.gz")
     with pytest.raises(DataError, match="not found"):
-        load_episodes(tmp_path / "missing.json.gz")
+        read_episodes(tmp_path / "missing.json.gz")
     _write(tmp_path / "u.json.gz", {"nothing": 1})
     with pytest.raises(DataError, match="no 'episodes' list"):
-        load_episodes(tmp_path / "u.json.gz")
+        read_episodes(tmp_path / "u.json.gz")
 
 
 def test_save_is_deterministic_and_handles_string_ids(tmp_path):
@@ -139,7 +133,7 @@ def test_save_is_deterministic_and_handles_string_ids(tmp_path):
     a, _ = save_episodes(tmp_path / "a.json.gz", [ep])
     b, _ = save_episodes(tmp_path / "b.json.gz", [ep])
     assert a.read_bytes() == b.read_bytes()
-    assert load_episodes(a)[0].episode_id == "a1"
+    assert read_episodes(a)[0].episode_id == "a1"
 
 
 def test_benchmark_paths(tmp_path):
@@ -164,11 +158,11 @@ def test_benchmark_paths(tmp_path):
 def test_bench_languages_filters_rxr_episodes(tmp_path):
     """``bench.languages`` (issue 16 item 16): RxR-CE episodes of the listed languages, default all;
     an unknown language is a config error naming the field and the allowed values."""
+    from panovln_cli.bench import load_episodes
+    from panovln_cli.bench.paths import RXR_DIR
     from panovln_cli.config import load_config
     from panovln_cli.config.sections.bench import RXR_LANGUAGES
-    from panovln_cli.episodes import RXR_DIR
     from panovln_cli.errors import ConfigError
-    from panovln_cli.evaluation.evaluate import load_benchmark
 
     assert RXR_LANGUAGES == ("en-IN", "en-US", "hi-IN", "te-IN")
     langs = ["en-US", "hi-IN", "en-IN", "te-IN", "en-US"]
@@ -176,11 +170,11 @@ def test_bench_languages_filters_rxr_episodes(tmp_path):
             for i, lang in enumerate(langs)]
     _write(tmp_path / RXR_DIR / "val_unseen" / "val_unseen_guide.json.gz", {"episodes": raws})
     base = ["bench.name=rxr", f"bench.data_dir={tmp_path}", "bench.split=val_unseen"]
-    every, _ = load_benchmark(load_config("base/cpu", base).config)
+    every, _ = load_episodes(load_config("base/cpu", base).config)
     assert [e.language for e in every] == langs  # default: all languages
-    some, _ = load_benchmark(load_config("base/cpu", base + ["bench.languages=[en-US,en-IN]"]).config)
+    some, _ = load_episodes(load_config("base/cpu", base + ["bench.languages=[en-US,en-IN]"]).config)
     assert [e.episode_id for e in some] == ["rx-0", "rx-2", "rx-4"]
-    first, _ = load_benchmark(load_config("base/cpu", base + ["bench.languages=[en-US]", "bench.episodes=1"]).config)
+    first, _ = load_episodes(load_config("base/cpu", base + ["bench.languages=[en-US]", "bench.episodes=1"]).config)
     assert [e.episode_id for e in first] == ["rx-0"]
     with pytest.raises(ConfigError, match=r"bench\.languages.*en-IN, en-US, hi-IN, te-IN"):
         load_config("base/cpu", base + ["bench.languages=[en-GB]"])
@@ -188,4 +182,4 @@ def test_bench_languages_filters_rxr_episodes(tmp_path):
         load_config("base/cpu", base + ["bench.languages=[]"])
     _write(tmp_path / RXR_DIR / "val_seen" / "val_seen_guide.json.gz", {"episodes": raws[:1]})
     with pytest.raises(DataError, match="en-US"):
-        load_benchmark(load_config("base/cpu", base + ["bench.split=val_seen", "bench.languages=[te-IN]"]).config)
+        load_episodes(load_config("base/cpu", base + ["bench.split=val_seen", "bench.languages=[te-IN]"]).config)

@@ -10,16 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from panovln_cli.config import load_config
-from panovln_cli.episodes import load_episodes
-from panovln_cli.synthetic import (
-    SPLITS,
-    build_synthetic_benchmark,
-    config_hash,
-    ensure_synthetic_benchmark,
-    is_current,
-)
-from panovln_cli.synthetic_instructions import (
+from panovln_cli.bench.format import read_episodes
+from panovln_cli.bench.manifest import SPLITS, config_hash, is_current
+from panovln_cli.bench.synthetic import build_synthetic_benchmark, ensure_synthetic_benchmark
+from panovln_cli.bench.synthetic_instructions import (
     INSTRUCTION_TOKEN_LEN,
     build_vocab,
     describe_path,
@@ -27,6 +21,7 @@ from panovln_cli.synthetic_instructions import (
     route_events,
     tokenize,
 )
+from panovln_cli.config import load_config
 
 
 def tiny_cfg(tmp: Path | None = None, *extra: str):
@@ -52,7 +47,7 @@ def test_layout_splits_and_episode_contents(built):
     cfg, out, man = built
     assert (out / "manifest.json").exists()
     assert man["config_hash"] == config_hash(cfg) and man["seed"] == cfg.bench.seed
-    eps = {s: load_episodes(out / "episodes" / s / f"{s}.json.gz", scenes_dir=out / "scenes") for s in SPLITS}
+    eps = {s: read_episodes(out / "episodes" / s / f"{s}.json.gz", scenes_dir=out / "scenes") for s in SPLITS}
     b = cfg.bench
     assert len(eps["train"]) == b.houses_train * b.episodes_per_house
     assert len(eps["val_seen"]) == b.houses_train * b.val_seen_per_house
@@ -86,7 +81,7 @@ def test_gt_actions_replayed_in_a_fresh_simulator_reach_the_goal(built):
     sim = MeshSimulator(cfg.sim, scenes_dir=str(out / "scenes"))
     try:
         for split in SPLITS:
-            for e in load_episodes(out / "episodes" / split / f"{split}.json.gz"):
+            for e in read_episodes(out / "episodes" / split / f"{split}.json.gz"):
                 sim.load_scene(e.scene_id)
                 sim.reset(e.start_position, e.start_rotation)
                 for a in e.gt_actions:
@@ -98,13 +93,13 @@ def test_gt_actions_replayed_in_a_fresh_simulator_reach_the_goal(built):
 
 
 def test_shortest_path_gt_reproduces_the_stored_ground_truth(built):
-    from panovln_cli.episodes import shortest_path_gt
+    from panovln_cli.bench.gt import shortest_path_gt
     from panovln_cli.sim.mesh import MeshSimulator
 
     cfg, out, _ = built
     sim = MeshSimulator(cfg.sim, scenes_dir=str(out / "scenes"))
     try:
-        for e in load_episodes(out / "episodes/val_unseen/val_unseen.json.gz")[:2]:
+        for e in read_episodes(out / "episodes/val_unseen/val_unseen.json.gz")[:2]:
             actions, locations = shortest_path_gt(sim, e, max_steps=cfg.eval.max_steps)
             assert actions == e.gt_actions
             np.testing.assert_allclose(np.array(locations), np.array(e.gt_locations), atol=1e-9)
@@ -194,12 +189,12 @@ def test_tokens_and_vocab():
 def test_oracle_reaches_the_goal_on_default_val_unseen(tmp_path):
     """Acceptance: the shortest-path follower walking every default val_unseen episode stops within
     3 m (geodesic) of the goal in >= 98% of episodes."""
-    from panovln_cli.episodes import shortest_path_gt
+    from panovln_cli.bench.gt import shortest_path_gt
     from panovln_cli.sim.mesh import MeshSimulator
 
     cfg = load_config(None, [f"bench.synthetic_dir={tmp_path}"]).config
     out = ensure_synthetic_benchmark(cfg)
-    eps = load_episodes(out / "episodes/val_unseen/val_unseen.json.gz", scenes_dir=out / "scenes")
+    eps = read_episodes(out / "episodes/val_unseen/val_unseen.json.gz", scenes_dir=out / "scenes")
     sim = MeshSimulator(cfg.sim, scenes_dir=str(out / "scenes"))
     ok = 0
     try:
@@ -216,7 +211,7 @@ def test_oracle_reaches_the_goal_on_default_val_unseen(tmp_path):
 
 def test_val_dev_ids_follow_val_unseen_so_val_unseen_ids_do_not_move(built):
     cfg, out, _ = built
-    ids = {s: [int(e.episode_id) for e in load_episodes(out / "episodes" / s / f"{s}.json.gz")] for s in SPLITS}
+    ids = {s: [int(e.episode_id) for e in read_episodes(out / "episodes" / s / f"{s}.json.gz")] for s in SPLITS}
     b = cfg.bench
     n_before = b.houses_train * (b.episodes_per_house + b.val_seen_per_house)
     assert min(ids["val_unseen"]) == n_before + 1 and min(ids["val_dev"]) == max(ids["val_unseen"]) + 1
@@ -225,7 +220,6 @@ def test_val_dev_ids_follow_val_unseen_so_val_unseen_ids_do_not_move(built):
 def test_eval_step_budget_does_not_change_the_benchmark():
     """eval.max_steps is a budget of the evaluation: an eval preset with a shorter budget
     (smoke/eval-ablation: 120) must reuse the default benchmark, not rebuild it without long episodes."""
-    from panovln_cli.synthetic import config_hash
 
     default = load_config("base/cpu").config
     assert config_hash(load_config("base/cpu", ["eval.max_steps=120"]).config) == config_hash(default)

@@ -39,10 +39,17 @@ def test_build_data_bad_scenes_dir_is_exit_2(tmp_path, capsys):
 
 def test_rebuilding_data_of_another_config_is_announced(tmp_path, capsys):
     from panovln_cli.cli.build_data import _note_replaced_dataset
+    from panovln_cli.config import load_config
+    from panovln_cli.routes.dataset import data_config_hash, replaced_config_hash
 
-    (tmp_path / "dataset.json").write_text(json.dumps({"kind": "decision-centric", "config_hash": "aaaa"}))
-    _note_replaced_dataset(tmp_path, "aaaa")
+    cfg = load_config("base/cpu").config
+    assert replaced_config_hash(tmp_path, cfg) is None  # nothing there
+    (tmp_path / "dataset.json").write_text(json.dumps({"kind": "decision-centric",
+                                                       "config_hash": data_config_hash(cfg)}))
+    _note_replaced_dataset(tmp_path, cfg)
     assert capsys.readouterr().err == ""
-    _note_replaced_dataset(tmp_path, "bbbb")
+    (tmp_path / "dataset.json").write_text(json.dumps({"kind": "decision-centric", "config_hash": "aaaa"}))
+    assert replaced_config_hash(tmp_path, cfg) == "aaaa"
+    _note_replaced_dataset(tmp_path, cfg)
     err = capsys.readouterr().err
     assert "another configuration" in err and str(tmp_path) in err and "new --out" in err

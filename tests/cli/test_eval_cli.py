@@ -33,14 +33,14 @@ def test_flags_map_to_overrides():
 
 
 def test_default_policy_is_the_shipped_checkpoint_else_the_oracle(monkeypatch, tmp_path):
-    import panovln_cli.cli.eval_cmd as ec
+    import panovln_cli.policy.shipped as ps
 
-    shipped = Path(ec.__file__).resolve().parents[3] / ec.SHIPPED_CHECKPOINT
+    shipped = Path(ps.__file__).resolve().parents[3] / ps.SHIPPED_CHECKPOINT
     assert (shipped / "panovln_policy.json").is_file()  # the source tree ships the tiny checkpoint
     more, notice = default_policy_overrides(None, (), [])
     assert more[0] == "policy.name=panovln" and Path(more[1].split("=", 1)[1]).resolve() == shipped.resolve()
     assert "tiny-synthetic" in notice
-    monkeypatch.setattr(ec, "DEFAULT_CHECKPOINTS", (str(tmp_path / "missing"), str(tmp_path)))  # no policy file
+    monkeypatch.setattr(ps, "DEFAULT_CHECKPOINTS", (str(tmp_path / "missing"), str(tmp_path)))  # no policy file
     more, notice = default_policy_overrides(None, (), [])
     assert more == ["policy.name=oracle"] and "oracle" in notice
     assert default_policy_overrides(None, (), ["policy.name=forward"]) == ([], None)
@@ -61,10 +61,10 @@ def test_eval_runs_and_prints_table(fake, tmp_path, capsys):
 
 
 def test_eval_with_no_arguments_and_no_checkpoint_uses_the_oracle(fake, tmp_path, monkeypatch, capsys):
-    import panovln_cli.cli.eval_cmd as ec
+    import panovln_cli.policy.shipped as ps
 
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(ec, "DEFAULT_CHECKPOINTS", ())
+    monkeypatch.setattr(ps, "DEFAULT_CHECKPOINTS", ())
     assert main(["eval", "--episodes", "2"]) == 0
     err = capsys.readouterr().err
     assert "oracle" in err
@@ -82,7 +82,7 @@ def test_missing_r2r_data_is_exit_2_with_synthetic_hint(tmp_path, capsys, monkey
 
 def test_missing_habitat_is_exit_2(tmp_path, capsys, monkeypatch):
     eps = episodes(2)
-    monkeypatch.setattr(ev, "load_benchmark", lambda cfg, progress=None, build=True: (eps, None))
+    monkeypatch.setattr(ev, "load_episodes", lambda cfg, progress=None, build=True: (eps, None))
     rc = main(["eval", "--sim", "habitat", "--policy", "oracle", "--out", str(tmp_path / "h")])
     err = capsys.readouterr().err
     assert rc == 2 and "habitat" in err and "synthetic" in err
@@ -95,17 +95,6 @@ def test_long_run_path_is_printed_whole_without_a_terminal(fake, tmp_path, capsy
     err = capsys.readouterr().err
     assert f"run directory: {out}\n" in err
     assert f"-> {out}\n" in err  # the header line too
-
-
-def test_rebuilding_another_configs_synthetic_benchmark_is_announced(tmp_path):
-    from panovln_cli.cli.eval_cmd import synthetic_build_notice
-    from panovln_cli.config import load_config
-
-    cfg = load_config("base/cpu", [f"bench.synthetic_dir={tmp_path}"]).config
-    assert "first use" in synthetic_build_notice(cfg)
-    (tmp_path / "manifest.json").write_text(json.dumps({"config_hash": "0123456789abcdef"}))
-    note = synthetic_build_notice(cfg)
-    assert "other bench settings" in note and "rebuilding" in note and str(tmp_path) in note
 
 
 def test_batch_flag_sets_eval_batch_and_bad_values_exit_2(fake, tmp_path, capsys):

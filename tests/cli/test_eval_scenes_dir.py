@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from panovln_cli.bench.format import Episode, Goal, save_episodes
+from panovln_cli.bench.paths import benchmark_paths, check_benchmark_scenes
 from panovln_cli.cli import main
 from panovln_cli.config import load_config
-from panovln_cli.episodes import Episode, Goal, benchmark_paths, check_benchmark_scenes, save_episodes
 
 
 def _r2r(tmp_path, scene="mp3d/ScanA/ScanA.glb"):

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from panovln_cli.episodes import Episode, Goal
+from panovln_cli.bench.format import Episode, Goal
 from panovln_cli.erp import heading_to_quat
 from panovln_cli.sim.base import AgentState, Observation, StepResult, TopDownMap
 
@@ -112,7 +112,7 @@ def patch_evaluation(monkeypatch, eps, sim_factory=PlaneSim):
     """Make ``evaluate`` read ``eps`` (honouring ``bench.episodes``) and build ``sim_factory()`` simulators."""
     from panovln_cli.evaluation import evaluate as ev
 
-    monkeypatch.setattr(ev, "load_benchmark",
+    monkeypatch.setattr(ev, "load_episodes",
                         lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
     monkeypatch.setattr(ev, "build_simulator", lambda cfg, scenes_dir: sim_factory())
     return eps

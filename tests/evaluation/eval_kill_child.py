@@ -27,7 +27,7 @@ def main() -> None:
     out, policy, delay = sys.argv[1], sys.argv[2], float(sys.argv[3])
     SlowPlane.delay = delay
     eps = episodes(8)
-    ev.load_benchmark = lambda cfg, progress=None, build=True: (eps, None)
+    ev.load_episodes = lambda cfg, progress=None, build=True: (eps, None)
     ev.build_simulator = lambda cfg, scenes_dir: SlowPlane()
     ev.evaluate(load_config(None, [f"policy.name={policy}"]), out)
 

@@ -10,9 +10,9 @@ from eval_fakes import PlaneSim, episodes
 from panovln_cli.config import load_config
 from panovln_cli.errors import ConfigError
 from panovln_cli.evaluation import evaluate as ev
-from panovln_cli.rundir import read_records
 from panovln_cli.io import read_jsonl
 from panovln_cli.metrics.nav import SUMMARY_KEYS, compare_metrics, metrics_of_record
+from panovln_cli.rundir import read_records
 
 TIMING = ("elapsed_s", "render_s")
 
@@ -27,7 +27,7 @@ def fake(monkeypatch):
         sims.append(s)
         return s
 
-    monkeypatch.setattr(ev, "load_benchmark", lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
+    monkeypatch.setattr(ev, "load_episodes", lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
     monkeypatch.setattr(ev, "build_simulator", sim)
     return eps, sims
 

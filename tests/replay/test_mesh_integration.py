@@ -11,8 +11,8 @@ from replay_fakes import assert_not_blank, read_png
 
 
 def _eval_record(sim, cfg, scene_id, start, goal, heading=0.0):
+    from panovln_cli.bench.format import Episode, Goal
     from panovln_cli.cge import make_strategy
-    from panovln_cli.episodes import Episode, Goal
     from panovln_cli.erp import heading_to_quat
     from panovln_cli.evaluation.evaluate import build_policy
     from panovln_cli.evaluation.runner import EpisodeRunner

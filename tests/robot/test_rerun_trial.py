@@ -107,14 +107,14 @@ def test_sim_rerun_without_the_sdk_is_exit_2(tmp_path, monkeypatch, capsys):
 def test_serve_robot_sim_rerun_writes_a_loadable_recording(tmp_path, run_cli):
     """A real simulated trial (synthetic benchmark, mesh simulator) against the oracle server."""
     pytest.importorskip("embreex")
-    from panovln_cli.evaluation.evaluate import load_benchmark
+    from panovln_cli.bench import load_episodes
     from panovln_cli.robot.launch import build_server_app
 
     sets = [f"bench.synthetic_dir={tmp_path / 'bench'}", "bench.houses_train=1", "bench.houses_val_unseen=1",
             "bench.episodes_per_house=2", "bench.val_seen_per_house=0", "robot.sim_forward_speed=5.0",
             "robot.sim_turn_rate=10.0", "robot.request_timeout_s=30"]
     cfg = load_config("base/cpu", sets).config
-    episodes, _ = load_benchmark(cfg)
+    episodes, _ = load_episodes(cfg)
     ep = episodes[0]
     app, _ = build_server_app(cfg.model_copy(update={"policy": cfg.policy.model_copy(update={"name": "oracle"})}),
                               str(ep.episode_id))

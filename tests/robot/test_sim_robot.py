@@ -8,8 +8,8 @@ import time
 import numpy as np
 import pytest
 
+from panovln_cli.bench.format import Episode, Goal
 from panovln_cli.config import load_config
-from panovln_cli.episodes import Episode, Goal
 from panovln_cli.erp import heading_to_quat
 from panovln_cli.policy.base import ListHistory, PolicyInput, one_hot_plan
 from panovln_cli.robot.sim_robot import SimRobot

@@ -31,13 +31,13 @@ def _bench_args(root) -> list[str]:
 
 @pytest.fixture(scope="module")
 def bench(tmp_path_factory):
+    from panovln_cli.bench import load_episodes
     from panovln_cli.config import load_config
-    from panovln_cli.evaluation.evaluate import load_benchmark
 
     root = tmp_path_factory.mktemp("synbench")
     args = _bench_args(root)
     cfg = load_config("base/cpu", [args[i + 1] for i in range(2, len(args), 2)]).config
-    episodes, _ = load_benchmark(cfg)  # builds the tiny benchmark once
+    episodes, _ = load_episodes(cfg)  # builds the tiny benchmark once
     return args, episodes[0]
 
 

@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
+from panovln_cli.bench.format import read_episodes
 from panovln_cli.config import load_config
-from panovln_cli.episodes import load_episodes
-from panovln_cli.routes.dataset import build_dataset, turn_histogram
 from panovln_cli.routes.build import turn_angles_deg
+from panovln_cli.routes.dataset import build_dataset, turn_histogram
 
 OVR = ["data.scenes=1", "data.routes_per_scene=3", "data.baseline_routes_per_scene=4", "data.seed=0"]
 
@@ -35,7 +35,7 @@ def test_dataset_layout_and_report(built):
 
 def test_every_kept_route_is_verified_and_replays(built):
     cfg, out, report = built
-    eps = load_episodes(out / "episodes/train/train.json.gz")
+    eps = read_episodes(out / "episodes/train/train.json.gz")
     assert len(eps) == report["kept"]
     from panovln_cli.sim.base import make_simulator
 
@@ -79,7 +79,7 @@ def test_rewrite_mode_regenerates_and_verifies(built, tmp_path):
     cfg, out, report = built
     res = rewrite_episodes(cfg, out / "episodes/train/train.json.gz", out / "scenes", tmp_path / "rw.json.gz")
     assert res["episodes"] == report["kept"] and res["kept"] >= 1
-    eps = load_episodes(tmp_path / "rw.json.gz")
+    eps = read_episodes(tmp_path / "rw.json.gz")
     assert all(e.extra["original_instruction"] for e in eps)
     assert all(e.instruction_text for e in eps)
 
@@ -122,10 +122,10 @@ def test_refined_text_failing_verification_is_discarded_and_counted(built, monke
     monkeypatch.setattr(rewrite_mod, "_generator", gen)
     res = rewrite_episodes(cfg, out / "episodes/train/train.json.gz", out / "scenes", tmp_path / "rw.json.gz")
     assert res["kept"] == 0 and res["rejected"]["refined_instruction"] >= 1
-    assert load_episodes(tmp_path / "rw.json.gz") == []
+    assert read_episodes(tmp_path / "rw.json.gz") == []
 
     monkeypatch.setattr(build_mod, "_generator", gen)
-    ep = load_episodes(out / "episodes/train/train.json.gz")[0]
+    ep = read_episodes(out / "episodes/train/train.json.gz")[0]
     sim = make_simulator(cfg.sim, scenes_dir=str(out / "scenes"))
     try:
         sim.load_scene(ep.scene_id)

@@ -31,9 +31,9 @@ def test_subset_is_seeded_nested_and_in_file_order():
 def test_training_never_rebuilds_a_benchmark_built_from_other_settings(tmp_path):
     import json
 
+    from panovln_cli.bench.manifest import SYNTHETIC_VERSION
     from panovln_cli.config import load_config
     from panovln_cli.errors import DataError
-    from panovln_cli.synthetic import SYNTHETIC_VERSION
     from panovln_cli.training.samples import load_training_episodes
 
     bench = tmp_path / "bench"
@@ -43,23 +43,29 @@ def test_training_never_rebuilds_a_benchmark_built_from_other_settings(tmp_path)
     cfg = load_config("smoke/train-tiny", [f"bench.synthetic_dir={bench}"]).config
     with pytest.raises(DataError, match="other settings") as e:
         load_training_episodes(cfg)
-    assert "eval.max_steps" in e.value.where
+    assert "eval.success_distance_m" in e.value.where and "bench.*" in e.value.where
     assert json.loads((bench / "manifest.json").read_text()) == manifest  # untouched
 
 
 def test_training_rebuilds_a_benchmark_of_an_older_generator_version(tmp_path, monkeypatch):
     import json
 
-    import panovln_cli.synthetic as synthetic
+    import panovln_cli.bench.synthetic as synthetic
     from panovln_cli.config import load_config
-    from panovln_cli.training.samples import _ensure_synthetic
+    from panovln_cli.training.samples import load_training_episodes
 
     bench = tmp_path / "bench"
     bench.mkdir()
     (bench / "manifest.json").write_text(json.dumps({"version": synthetic.SYNTHETIC_VERSION - 1,
                                                      "config_hash": "0123456789abcdef"}))
     calls = []
-    monkeypatch.setattr(synthetic, "ensure_synthetic_benchmark", lambda cfg, progress=None: calls.append(cfg))
+
+    def build(cfg, out, progress=None):
+        calls.append(out)
+        raise RuntimeError("built")
+
+    monkeypatch.setattr(synthetic, "build_synthetic_benchmark", build)
     cfg = load_config("smoke/train-tiny", [f"bench.synthetic_dir={bench}"]).config
-    _ensure_synthetic(cfg, None)  # stale (an older expert / wording): rebuilt, not refused
-    assert len(calls) == 1
+    with pytest.raises(RuntimeError, match="built"):  # stale (an older expert / wording): rebuilt, not refused
+        load_training_episodes(cfg)
+    assert calls == [bench]

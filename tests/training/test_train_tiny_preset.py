@@ -1,7 +1,7 @@
 """The tiny CPU training preset: its 30-house train split never contains a val_unseen house."""
 
+from panovln_cli.bench.manifest import episode_params, house_params
 from panovln_cli.config import load_config
-from panovln_cli.synthetic import episode_params, house_params
 
 
 def test_train_houses_are_disjoint_from_the_default_val_unseen_houses():
@@ -19,7 +19,7 @@ def test_train_houses_are_disjoint_from_the_default_val_unseen_houses():
 
 def test_val_dev_houses_are_disjoint_from_train_and_val_unseen_houses():
     """Selection happens on val_dev: its houses come from a third seed stream, never trained or reported on."""
-    from panovln_cli.synthetic import POOL_VAL_DEV
+    from panovln_cli.bench.manifest import POOL_VAL_DEV
 
     train = load_config("smoke/train-tiny").config
     default = load_config("base/cpu").config

@@ -1,5 +1,8 @@
 """VLN-CE episode format (DESIGN §4.1): the in-memory record, reading, writing and validation.
 
+The one module that reads and writes episode files; where a benchmark's files live is ``paths.py``,
+and loading a configured benchmark (``load_episodes(cfg, split)``) is ``load.py``.
+
 ``{split}.json.gz`` holds ``{"episodes": [...], "instruction_vocab": {...}}`` (vocab optional; RxR-CE
 ``{split}_guide.json.gz`` files have none and carry ``instruction.language``); the ground truth
 ``{split}_gt.json.gz`` (``{split}_guide_gt.json.gz`` for RxR-CE) maps episode id (string) to
@@ -19,12 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import DataError
+from ..errors import DataError
 
 DEFAULT_GOAL_RADIUS_M = 3.0
 QUAT_TOLERANCE = 1e-3
-R2R_DIR = "R2R_VLNCE_v1-3_preprocessed"
-RXR_DIR = "RxR_VLNCE_v0"
 _KNOWN_FIELDS = {"episode_id", "trajectory_id", "scene_id", "start_position", "start_rotation", "info",
                  "goals", "reference_path", "instruction"}
 
@@ -62,54 +63,7 @@ class Episode:
         return self.gt_locations if self.gt_locations else self.reference_path
 
 
-# ---------------------------------------------------------------- paths
-MP3D_SOURCE = ("MP3D comes from Matterport (sign the terms of use at niessner.github.io/Matterport to get "
-               "download_mp.py), then 'python download_mp.py --task habitat -o DIR' and unzip mp3d_habitat.zip "
-               "so that mp3d/<scan>/<scan>.glb exist")
-
-
-def check_benchmark_scenes(cfg: Any) -> None:
-    """Before an R2R-CE / RxR-CE run creates anything: the split's episodes and every scene they name exist.
-
-    A :class:`DataError` names the scenes directory, the first missing scene file and how many are
-    missing, where MP3D comes from and where it goes. The synthetic benchmark and build-data
-    datasets carry their own scenes and are not checked here."""
-    bench = cfg.bench
-    if bench.dataset or bench.name not in ("r2r", "rxr"):
-        return
-    if cfg.sim.backend == "habitat" and getattr(cfg.sim, "habitat_scene_dataset_config", None):
-        return  # habitat resolves scene ids through its dataset config
-    from .sim.base import resolve_scene_path
-
-    paths = benchmark_paths(bench, bench.split)  # a missing episode file says where to get it
-    episodes = load_episodes(paths.episodes, gt_path=None)
-    if bench.name == "rxr":
-        episodes = filter_languages(episodes, getattr(bench, "languages", None), where=str(paths.episodes))
-    scenes = str(paths.scenes_dir)
-    wanted = sorted({str(ep.scene_id) for ep in episodes[: bench.episodes or None]})
-    missing = [resolve_scene_path(s, scenes) for s in wanted if not os.path.isfile(resolve_scene_path(s, scenes))]
-    if missing:
-        raise DataError(f"{len(missing)} of the {len(wanted)} scenes of {bench.name}/{bench.split} are missing, "
-                        f"e.g. {missing[0]}", where=scenes,
-                        fix=f"{MP3D_SOURCE}; put the scans under {scenes}/mp3d/ (so that {missing[0]} exists) "
-                            "or pass --scenes-dir DIR (bench.scenes_dir) pointing at the directory that holds mp3d/")
-
-
-def filter_languages(episodes: list, languages: Sequence[str] | None, *, where: str = "") -> list:
-    """RxR-CE episodes whose ``language`` is in ``languages`` (``bench.languages``; None = all).
-    A split with none left is a :class:`DataError` naming the languages it has."""
-    if languages is None:
-        return list(episodes)
-    keep = set(languages)
-    out = [e for e in episodes if e.language in keep]
-    if episodes and not out:
-        have = sorted({str(e.language) for e in episodes})
-        raise DataError(f"no episode has a language in bench.languages {list(languages)}; this split has "
-                        f"{', '.join(have)}", where=where or "bench.languages",
-                        fix="set bench.languages to some of those, or null for all")
-    return out
-
-
+# ---------------------------------------------------------------- file names
 def gt_path_for(path: str | os.PathLike) -> Path:
     """``val_unseen.json.gz`` -> ``val_unseen_gt.json.gz`` (``.json`` likewise)."""
     p = Path(path)
@@ -118,66 +72,6 @@ def gt_path_for(path: str | os.PathLike) -> Path:
         if name.endswith(suf):
             return p.with_name(name[: -len(suf)] + "_gt" + suf)
     return p.with_name(name + "_gt")
-
-
-@dataclass(frozen=True)
-class BenchmarkPaths:
-    episodes: Path
-    gt: Path | None
-    scenes_dir: Path
-
-
-def benchmark_paths(bench_cfg: Any, split: str | None = None, *, scenes_dir: str | None = None,
-                    check: bool = True) -> BenchmarkPaths:
-    """Where a benchmark's split lives (``bench.name`` = synthetic | r2r | rxr, DESIGN §4.1).
-
-    ``scenes_dir`` defaults to ``<synthetic_dir>/scenes`` for the synthetic benchmark and to
-    ``scene_datasets/`` beside ``bench.data_dir`` (``data/scene_datasets``) for R2R-CE / RxR-CE.
-    With ``check`` a missing episode file is a :class:`DataError` saying where to get the data.
-    """
-    split = split or bench_cfg.split
-    name = bench_cfg.name
-    if name == "synthetic":
-        root = Path(bench_cfg.synthetic_dir)
-        eps = root / "episodes" / split / f"{split}.json.gz"
-        scenes = Path(scenes_dir) if scenes_dir else root / "scenes"
-        fix = ("build it with 'panovln build-data --synthetic-bench --out " + str(root) + "' "
-               "('panovln eval' builds it automatically); splits: train, val_seen, val_dev, val_unseen")
-    elif name in ("r2r", "rxr"):
-        data = Path(bench_cfg.data_dir)
-        if name == "r2r":
-            eps = data / R2R_DIR / split / f"{split}.json.gz"
-            get = ("download R2R-CE (R2R_VLNCE_v1-3_preprocessed.zip, see github.com/jacobkrantz/VLN-CE) "
-                   f"and unzip it into {data}/")
-        else:
-            eps = data / RXR_DIR / split / f"{split}_guide.json.gz"
-            get = ("download RxR-CE (RxR_VLNCE_v0.zip, see github.com/jacobkrantz/VLN-CE, branch 'rxr') "
-                   f"and unzip it into {data}/")
-        scenes = Path(scenes_dir or getattr(bench_cfg, "scenes_dir", None) or data.parent / "scene_datasets")
-        fix = (f"{get}; MP3D scenes go under {scenes}/mp3d/; or use the built-in benchmark: "
-               "--bench synthetic (or --set bench.name=synthetic)")
-    else:
-        from .errors import ConfigError
-
-        raise ConfigError(f"unknown benchmark '{name}'", where="bench.name", fix="use synthetic, r2r or rxr")
-    gt = gt_path_for(eps)
-    if check and not eps.exists():
-        raise DataError(f"{name} episodes for split '{split}' not found", where=str(eps), fix=fix)
-    return BenchmarkPaths(eps, gt if gt.exists() or not check else None, scenes)
-
-
-def dataset_paths(root: str | os.PathLike, split: str) -> BenchmarkPaths:
-    """Paths of a dataset directory in the benchmark layout (``panovln build-data`` output):
-    ``ROOT/episodes/<split>/<split>.json.gz`` (+ ``_gt``) with scenes under ``ROOT/scenes``."""
-    root = Path(root)
-    eps = root / "episodes" / split / f"{split}.json.gz"
-    if not eps.exists():
-        have = sorted(p.name for p in (root / "episodes").glob("*") if p.is_dir()) if (root / "episodes").is_dir() else []
-        raise DataError(f"no split '{split}' in dataset {root}", where=str(eps),
-                        fix=(f"use --split {' / '.join(have)}" if have else
-                             "point --dataset at a directory written by 'panovln build-data --out DIR'"))
-    gt = gt_path_for(eps)
-    return BenchmarkPaths(eps, gt if gt.exists() else None, root / "scenes")
 
 
 # ---------------------------------------------------------------- validation helpers
@@ -322,7 +216,7 @@ def _attach_gt(path: Path, gt: Any, episodes: list[Episode]) -> None:
 
 
 # ---------------------------------------------------------------- load / save
-def load_episodes(path: str | os.PathLike, gt_path: str | os.PathLike | None = "auto", *,
+def read_episodes(path: str | os.PathLike, gt_path: str | os.PathLike | None = "auto", *,
                   scenes_dir: str | os.PathLike | None = None,
                   check_scenes: bool | None = None) -> list[Episode]:
     """Read and validate a VLN-CE episode file (R2R-CE or RxR-CE flavour).
@@ -331,7 +225,7 @@ def load_episodes(path: str | os.PathLike, gt_path: str | os.PathLike | None = "
     With ``scenes_dir`` every ``scene_id`` must exist there (``check_scenes=False`` turns that off).
     Any problem is a :class:`DataError` naming the file, the episode id and the field.
     """
-    from .io import read_json
+    from ..io import read_json
 
     p = Path(path)
     data = read_json(p)
@@ -362,7 +256,7 @@ def load_episodes(path: str | os.PathLike, gt_path: str | os.PathLike | None = "
 
 def load_vocab(path: str | os.PathLike) -> dict | None:
     """The ``instruction_vocab`` of an episode file (None for RxR-CE files, which have none)."""
-    from .io import read_json
+    from ..io import read_json
 
     data = read_json(path)
     return data.get("instruction_vocab") if isinstance(data, dict) else None
@@ -403,7 +297,7 @@ def save_episodes(path: str | os.PathLike, episodes: Sequence[Episode], *, instr
     ``int_ids=None`` writes integer ids when every id is a number (R2R-CE), strings otherwise.
     Returns ``(episodes_path, gt_path or None)``; gt is written only when an episode has gt.
     """
-    from .io import atomic_write_json
+    from ..io import atomic_write_json
 
     if int_ids is None:
         int_ids = all(str(e.episode_id).lstrip("-").isdigit() for e in episodes) and bool(episodes)
@@ -426,20 +320,3 @@ def save_episodes(path: str | os.PathLike, episodes: Sequence[Episode], *, instr
             table[str(e.episode_id)] = rec
         gp = atomic_write_json(gt_path_for(p), table, indent=None)
     return p, gp
-
-
-# ---------------------------------------------------------------- ground truth from a simulator
-def shortest_path_gt(sim: Any, episode: Episode, **kw: Any) -> tuple[list[int], list[np.ndarray]]:
-    """Ground-truth ``actions`` (ending with stop) and ``locations`` (the start, then one per action)
-    of the shortest-path follower (``sim/follower.py``) from the episode's start to its goal, on any
-    backend. Loads the episode's scene when another one is loaded; ``kw`` go to the follower
-    (``max_steps``, ``stop_radius``)."""
-    from .sim.base import AgentState
-    from .sim.follower import shortest_path_actions
-
-    if sim.scene_id != episode.scene_id:
-        sim.load_scene(episode.scene_id)
-    start = AgentState(np.asarray(episode.start_position, dtype=np.float64),
-                       np.asarray(episode.start_rotation, dtype=np.float64))
-    actions, locations = shortest_path_actions(sim, start, episode.goal_position, **kw)
-    return [int(a) for a in actions], [np.asarray(p, dtype=np.float64) for p in locations]

@@ -23,7 +23,6 @@ reused, so an interrupted build resumes where it stopped.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import math
@@ -34,62 +33,28 @@ from typing import Any
 
 import numpy as np
 
-from .config.sections.eval import MAX_EPISODE_STEPS  # the episodes' step bound, not eval.max_steps
-from .errors import DataError
+from ..config.sections.eval import MAX_EPISODE_STEPS  # the episodes' step bound, not eval.max_steps
+from ..errors import DataError
+from .manifest import (
+    MANIFEST,
+    POOL_VAL_DEV,
+    SCENE_SUBDIR,
+    SPLITS,
+    SYNTHETIC_VERSION,
+    _digest,
+    config_hash,
+    episode_params,
+    house_params,
+    synthetic_status,
+)
 
 log = logging.getLogger(__name__)
 
-SYNTHETIC_VERSION = 4  # bump when sampling, the expert or instruction wording changes (invalidates caches)
-# 4: the shortest-path follower no longer dithers (F-L-F-R-…) between two grid headings
-MANIFEST = "manifest.json"
-SCENE_SUBDIR = "synthetic"
-SPLITS = ("train", "val_seen", "val_unseen", "val_dev")  # the order of episode ids: val_dev last keeps the
-# ids of val_unseen what they were before val_dev existed
-# house pools: each draws its houses' seeds from its own stream (SeedSequence([bench.seed, pool, index]))
-POOL_TRAIN, POOL_VAL_UNSEEN, POOL_VAL_DEV = 0, 1, 2
 FEASIBLE_M = 0.5  # the follower's rollout must end this close (geodesic) to the goal
 STARTS_PER_GOAL = 16
 ATTEMPTS_PER_EPISODE = 40
 
 Progress = Callable[[int, int, str], None]
-
-
-# ---------------------------------------------------------------- hashes
-def _digest(obj: Any) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
-def house_params(cfg: Any, index: int, held_out: bool | int) -> dict[str, Any]:
-    """Everything a house depends on (its seed derives from ``bench.seed`` and its slot).
-
-    ``held_out`` is the house pool: False/0 train, True/1 val_unseen, 2 val_dev."""
-    from .sim.procgen import GENERATOR
-
-    b = cfg.bench
-    seed = int(np.random.SeedSequence([int(b.seed), int(held_out), int(index)]).generate_state(1)[0])
-    return {"generator": GENERATOR, "seed": seed, "min_area_m2": b.min_house_area_m2,
-            "max_area_m2": b.max_house_area_m2, "furniture": b.furniture, "ceiling": b.ceilings}
-
-
-def episode_params(cfg: Any) -> dict[str, Any]:
-    """Everything the episodes of a house depend on, besides the house itself."""
-    b, s = cfg.bench, cfg.sim
-    return {"version": SYNTHETIC_VERSION, "seed": b.seed, "min_geodesic_m": b.min_geodesic_m,
-            "max_geodesic_m": b.max_geodesic_m, "cross_room_fraction": b.cross_room_fraction,
-            "goal_radius_m": cfg.eval.success_distance_m, "max_steps": MAX_EPISODE_STEPS,
-            "sim": {k: getattr(s, k) for k in ("grid_cell_m", "agent_radius_m", "agent_height_m",
-                                              "max_step_height_m", "forward_step_m", "turn_angle_deg",
-                                              "allow_sliding") if hasattr(s, k)}}
-
-
-def config_hash(cfg: Any) -> str:
-    b = cfg.bench
-    counts = {k: getattr(b, k) for k in ("houses_train", "houses_val_unseen", "episodes_per_house",
-                                         "val_seen_per_house", "val_unseen_per_house")}
-    if b.houses_val_dev:  # benchmarks without val_dev keep their old hash
-        counts["houses_val_dev"] = b.houses_val_dev
-        counts["episode_ids"] = "val_dev last"
-    return _digest({"house": house_params(cfg, 0, False), "episodes": episode_params(cfg), "counts": counts})
 
 
 def _plan(cfg: Any) -> list[dict[str, Any]]:
@@ -110,7 +75,7 @@ def _plan(cfg: Any) -> list[dict[str, Any]]:
 
 # ---------------------------------------------------------------- one house
 def _ensure_house(cfg: Any, item: dict, scenes: Path) -> tuple[dict, bool]:
-    from .sim.procgen import generate_house, write_house
+    from ..sim.procgen import generate_house, write_house
 
     params = house_params(cfg, item["index"], item["held_out"])
     h = _digest(params)
@@ -130,9 +95,9 @@ def _ensure_house(cfg: Any, item: dict, scenes: Path) -> tuple[dict, bool]:
 
 
 def _sample_house_episodes(cfg: Any, sim: Any, sidecar: dict, n: int, rng: np.random.Generator) -> tuple[list, int]:
-    from .erp import heading_to_quat
-    from .sim.base import AgentState
-    from .sim.follower import shortest_path_actions
+    from ..erp import heading_to_quat
+    from ..sim.base import AgentState
+    from ..sim.follower import shortest_path_actions
     from .synthetic_instructions import describe_path, room_at, route_events
 
     b = cfg.bench
@@ -196,7 +161,7 @@ def _cached_episodes(cfg: Any, item: dict, sidecar: dict, cache: Path) -> dict |
 
 
 def _house_episodes(cfg: Any, item: dict, sidecar: dict, sim: Any, cache: Path) -> dict:
-    from .io import atomic_write_json
+    from ..io import atomic_write_json
 
     sim.load_scene(f"{SCENE_SUBDIR}/{item['name']}.glb")
     rng = np.random.default_rng([int(cfg.bench.seed), int(item["held_out"]), int(item["index"]), 7])
@@ -214,7 +179,7 @@ def _house_episodes(cfg: Any, item: dict, sidecar: dict, sim: Any, cache: Path) 
 
 def build_house(cfg: Any, item: dict, out: str | Path) -> tuple[dict, dict]:
     """One house of the plan: write (or reuse) its scene and its episodes; worker entry point."""
-    from .sim.base import make_simulator
+    from ..sim.base import make_simulator
 
     out = Path(out)
     side, new = _ensure_house(cfg, item, out / "scenes" / SCENE_SUBDIR)
@@ -249,8 +214,8 @@ def build_synthetic_benchmark(cfg: Any, out_dir: str | Path | None = None,
                               progress: Progress | None = None) -> dict[str, Any]:
     """Build (or resume) the synthetic benchmark under ``out_dir``; returns the manifest
     (plus a ``build`` entry with timings and reuse counts that is not written to disk)."""
-    from .episodes import Episode, Goal, save_episodes
-    from .io import atomic_write_json
+    from ..io import atomic_write_json
+    from .format import Episode, Goal, save_episodes
     from .synthetic_instructions import build_vocab, encode
 
     t0 = time.perf_counter()
@@ -328,38 +293,34 @@ def build_synthetic_benchmark(cfg: Any, out_dir: str | Path | None = None,
     return result
 
 
-def read_manifest(out_dir: str | Path) -> dict[str, Any] | None:
-    p = Path(out_dir) / MANIFEST
-    try:
-        return json.loads(p.read_text())
-    except (OSError, json.JSONDecodeError):
-        return None
+def ensure_synthetic_benchmark(cfg: Any, progress: Progress | None = None, out_dir: str | Path | None = None, *,
+                               where: str | None = None) -> Path:
+    """The benchmark directory (``out_dir``, default ``bench.synthetic_dir``) for ``cfg``, built when
+    needed under the one rebuild rule that ``panovln eval``, ``train``, ``serve-robot`` and geometry
+    pre-training all follow (through :func:`~.load.load_episodes` or directly):
 
+    * missing (never built, or a build that stopped before its manifest): built; finished houses and
+      per-house episodes are reused, so an interrupted build resumes;
+    * this config's manifest with files missing: completed the same way;
+    * written by an older generator version (``SYNTHETIC_VERSION``): stale, rebuilt there;
+    * built from **other settings** by this generator version: refused with a :class:`DataError`
+      (``where`` names the config keys, default ``bench.* / eval.success_distance_m / sim.*``) —
+      rebuilding would replace, in place, the episodes and scenes that earlier runs, their replays
+      and running jobs refer to. Only the explicit ``panovln build-data --synthetic-bench`` writes
+      over such a directory (with a note);
+    * a ``panovln build-data`` dataset (``dataset.json``): refused, never overwritten.
 
-def is_current(cfg: Any, out_dir: str | Path | None = None) -> bool:
-    """Whether ``out_dir`` holds a complete benchmark built from this config."""
-    out = Path(out_dir if out_dir is not None else cfg.bench.synthetic_dir)
-    man = read_manifest(out)
-    if not man or man.get("config_hash") != config_hash(cfg):
-        return False
-    for split in SPLITS:
-        if not (out / "episodes" / split / f"{split}.json.gz").exists():
-            return False
-    names = [*man["houses"]["train"], *man["houses"]["val_unseen"], *man["houses"].get("val_dev", [])]
-    return all((out / "scenes" / SCENE_SUBDIR / f"{n}.glb").exists() for n in names)
-
-
-def ensure_synthetic_benchmark(cfg: Any, progress: Progress | None = None, out_dir: str | Path | None = None) -> Path:
-    """The benchmark directory, built first when it is missing or was built from another config."""
-    out = Path(out_dir if out_dir is not None else cfg.bench.synthetic_dir)
-    if (out / "dataset.json").exists():  # a 'panovln build-data' dataset: never overwrite it
-        raise DataError(f"{out} holds a build-data dataset, not the synthetic benchmark", where="bench.synthetic_dir",
-                        fix=f"evaluate it with --dataset {out} --split train, or point bench.synthetic_dir elsewhere")
-    if not is_current(cfg, out):
-        log.info("building the synthetic benchmark in %s", out)
+    :meth:`SyntheticStatus.notice` is what a command prints before a build.
+    """
+    st = synthetic_status(cfg, out_dir)
+    err = st.refusal(where)
+    if err is not None:
+        raise err
+    if st.builds:
+        log.info("%s", st.notice())
         try:
-            build_synthetic_benchmark(cfg, out, progress=progress)
+            build_synthetic_benchmark(cfg, st.out_dir, progress=progress)
         except OSError as exc:
-            raise DataError(f"cannot write the synthetic benchmark: {exc}", where=str(out),
+            raise DataError(f"cannot write the synthetic benchmark: {exc}", where=str(st.out_dir),
                             fix="set bench.synthetic_dir to a writable directory") from exc
-    return out
+    return st.out_dir

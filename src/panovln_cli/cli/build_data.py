@@ -1,7 +1,7 @@
 """``panovln build-data``: build data sets. One function per mode (see ``MODES``):
 
 * ``synthetic-bench`` — the synthetic benchmark (procedural houses + R2R-style VLN-CE episodes,
-  ``synthetic.py``): ``panovln build-data --synthetic-bench [--out DIR]`` or
+  ``bench/synthetic.py``): ``panovln build-data --synthetic-bench [--out DIR]`` or
   ``panovln build-data -c smoke/synthetic-bench`` (the preset sets ``bench.build_synthetic``);
 * ``routes`` — decision-centric training data (routes, instructions, sample selection; §3.3):
   ``panovln build-data --scenes N --workers K --out DIR`` (``routes/dataset.py``), or the rewrite
@@ -22,14 +22,18 @@ from .common import config_options, load
 def run_synthetic_bench(loaded: Any, out: str | None) -> None:
     from rich.markup import escape
 
+    from ..bench import synthetic_status
+    from ..bench.synthetic import build_synthetic_benchmark
     from ..console import console, plain, progress, stdout, table
-    from ..synthetic import build_synthetic_benchmark, config_hash
 
     cfg = loaded.config
     dest = Path(out) if out else Path(cfg.bench.synthetic_dir)
+    status = synthetic_status(cfg, dest)
     n_houses = cfg.bench.houses_train + cfg.bench.houses_val_unseen
     console.print(f"[bold]synthetic benchmark[/] -> {escape(str(dest))}  (seed {cfg.bench.seed}, "
-                  f"config {config_hash(cfg)}, {n_houses} houses)")
+                  f"config {status.config_hash}, {n_houses} houses)")
+    if status.replacing_note():
+        plain(status.replacing_note())
     with progress("houses", total=n_houses) as update:
         state = {"done": 0}
 
@@ -53,21 +57,15 @@ def run_synthetic_bench(loaded: Any, out: str | None) -> None:
                  f"({b['workers']} worker{'s' if b['workers'] != 1 else ''})")
 
 
-def _note_replaced_dataset(dest: Path, chash: str) -> None:
+def _note_replaced_dataset(dest: Path, cfg: Any) -> None:
     """Say so before data of another configuration in ``dest`` is rebuilt (scene by scene)."""
     from ..console import plain
-    from ..errors import DataError
-    from ..io import read_json
+    from ..routes.dataset import data_config_hash, replaced_config_hash
 
-    if not (dest / "dataset.json").is_file():
-        return
-    try:
-        old = read_json(dest / "dataset.json").get("config_hash")
-    except (DataError, AttributeError):
-        return
-    if old and old != chash:
-        plain(f"note: {dest} holds data built with another configuration ({old}, now {chash}): its scenes "
-              "are rebuilt and replace it; use a new --out to keep both")
+    old = replaced_config_hash(dest, cfg)
+    if old:
+        plain(f"note: {dest} holds data built with another configuration ({old}, now {data_config_hash(cfg)}): "
+              "its scenes are rebuilt and replace it; use a new --out to keep both")
 
 
 def run_routes(loaded: Any, out: str | None) -> None:
@@ -94,10 +92,10 @@ def run_routes(loaded: Any, out: str | None) -> None:
         stdout.print(table("rewrite", ["episodes", "kept", "rejected"],
                            [[res["episodes"], res["kept"], res["rejected"]]]))
         return
-    from ..routes.dataset import build_dataset, data_config_hash
+    from ..routes.dataset import build_dataset
     from ..rundir import prepare_run_dir
 
-    _note_replaced_dataset(dest, data_config_hash(cfg))
+    _note_replaced_dataset(dest, cfg)
     prepare_run_dir(dest, loaded)
     src = d.scenes_dir or "procedural houses"
     console.print(f"[bold]decision-centric data[/] -> {escape(str(dest))}  ({d.scenes} scenes from {src}, "

@@ -4,19 +4,12 @@ from __future__ import annotations
 
 import datetime as _dt
 from contextlib import ExitStack
-from pathlib import Path
 
 import click
 
 from .common import command_line, config_options, load, policy_overrides
 
 DEFAULT_PRESET = "base/cpu"
-# trained checkpoints ``panovln eval`` uses when none is given (the first that exists): the tiny CPU
-# policy of the source tree (``commands/train_tiny.sh``), as a path relative to the working directory
-# or next to this source tree (editable installs); without one it evaluates the oracle and says so
-SHIPPED_CHECKPOINT = "checkpoints/tiny-synthetic"
-DEFAULT_CHECKPOINTS: tuple[str, ...] = (SHIPPED_CHECKPOINT,
-                                        str(Path(__file__).resolve().parents[3] / SHIPPED_CHECKPOINT))
 
 
 def default_out() -> str:
@@ -56,28 +49,16 @@ def default_policy_overrides(config, overrides, extra) -> tuple[list[str], str |
     if config is not None or any(o.startswith(("policy.name=", "policy.checkpoint="))
                                  for o in [*overrides, *extra]):
         return [], None
-    for ck in DEFAULT_CHECKPOINTS:
-        if (Path(ck) / "panovln_policy.json").is_file():
-            return ["policy.name=panovln", f"policy.checkpoint={ck}"], (
-                f"no --policy or --checkpoint given: evaluating the shipped tiny CPU policy {ck} (trained on "
-                "synthetic houses, see its README.md; --policy oracle|random|forward for the reference policies)")
+    from ..policy.shipped import shipped_checkpoint
+
+    ck = shipped_checkpoint()
+    if ck is not None:
+        return ["policy.name=panovln", f"policy.checkpoint={ck}"], (
+            f"no --policy or --checkpoint given: evaluating the shipped tiny CPU policy {ck} (trained on "
+            "synthetic houses, see its README.md; --policy oracle|random|forward for the reference policies)")
     return ["policy.name=oracle"], ("no --policy or --checkpoint given: evaluating the 'oracle' reference policy "
                                     "(use --checkpoint DIR for a PanoVLN model, e.g. the tiny CPU one in "
                                     "checkpoints/tiny-synthetic of the source tree)")
-
-
-def synthetic_build_notice(cfg) -> str:
-    """What eval says before it builds the synthetic benchmark (first use, or another config's)."""
-    from ..synthetic import config_hash, read_manifest
-
-    where = cfg.bench.synthetic_dir
-    old = (read_manifest(where) or {}).get("config_hash")
-    if old and old != config_hash(cfg):
-        return (f"note: {where} holds a synthetic benchmark built from other bench settings ({old}, now "
-                f"{config_hash(cfg)}): rebuilding it there; to keep it, stop now and pass its -c/--set bench.* "
-                "settings, or --set bench.synthetic_dir=NEW_DIR")
-    return (f"building the synthetic benchmark in {where} (first use; later runs reuse it; "
-            "'panovln build-data --synthetic-bench' builds it ahead)")
 
 
 @click.command("eval")
@@ -120,7 +101,8 @@ def eval_cmd(config, overrides, out, bench, split, cge, fixed, random_, policy, 
     more, notice = default_policy_overrides(config, overrides, extra)
     loaded = load(config if config is not None else DEFAULT_PRESET, overrides, [*more, *extra])
     cfg = loaded.config
-    from ..episodes import check_benchmark_scenes
+    from ..bench import synthetic_status
+    from ..bench.paths import check_benchmark_scenes
     from ..policy.base import check_policy_config
 
     check_policy_config(loaded)  # policy.name / policy.checkpoint, before the benchmark and the run directory
@@ -132,12 +114,15 @@ def eval_cmd(config, overrides, out, bench, split, cge, fixed, random_, policy, 
     console.print(f"eval: {cfg.policy.name} on {cfg.bench.dataset or cfg.bench.name}/{cfg.bench.split} ({cfg.sim.backend}), "
                   f"{strategy_label(cfg.model_dump(mode='json'))} -> {out}", highlight=False, markup=False, soft_wrap=True)
 
+    # what to say if the synthetic benchmark gets built (first use, incomplete, older generator)
+    build_note = synthetic_status(cfg).notice() if cfg.bench.name == "synthetic" and not cfg.bench.dataset else None
     with ExitStack() as stack, ExitStack() as data_stack:
         bars: dict = {}
 
         def data_progress(done: int, total: int, info: str = "") -> None:
             if "data" not in bars:
-                plain(synthetic_build_notice(cfg))
+                if build_note:
+                    plain(build_note)
                 bars["data"] = [data_stack.enter_context(progress("synthetic benchmark", total)), 0]
             upd, last = bars["data"]
             upd(advance=done - last, info=info, total=total)

@@ -12,14 +12,14 @@ from __future__ import annotations
 
 import logging
 import os
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..bench import load_episodes
 from ..config import LoadedConfig, config_to_yaml
-from ..errors import DataError, MissingDependencyError
+from ..errors import MissingDependencyError
 from ..io import JsonlAppender, atomic_write_json, atomic_write_text
 from ..metrics.nav import RunSummary, summarize
 from ..rundir import (
@@ -41,7 +41,6 @@ log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]
 CURRENT_CONFIG = ".config.workers.yaml"  # the config local workers load (this invocation's)
 BATCH_SCENE_CACHE = 3  # scenes a batched run keeps loaded (episodes in flight run in scene order)
-SYNTHETIC_WAIT_S = 3600.0  # ranks > 0 wait this long for rank 0 to build the synthetic benchmark
 SYNTHETIC_HINT = "or evaluate on the embedded synthetic benchmark: panovln eval --bench synthetic --sim mesh"
 
 
@@ -56,43 +55,6 @@ class EvalResult:
 
 
 # ---- building blocks ----------------------------------------------------------------------------
-
-def load_benchmark(cfg: Any, progress: Progress | None = None, *, build: bool = True) -> tuple[list, str | None]:
-    """Episodes of ``cfg.bench`` (first ``bench.episodes`` of them) and the scenes directory.
-
-    The synthetic benchmark is built first when missing; with ``build=False`` (ranks other than 0
-    of a distributed run) this waits for rank 0 to finish building it instead.
-    """
-    from ..episodes import benchmark_paths, dataset_paths, filter_languages, load_episodes
-
-    if cfg.bench.dataset:
-        paths = dataset_paths(cfg.bench.dataset, cfg.bench.split)
-    elif cfg.bench.name == "synthetic":
-        from ..synthetic import ensure_synthetic_benchmark, is_current
-
-        if build:
-            ensure_synthetic_benchmark(cfg, progress=progress)
-        else:
-            deadline = time.monotonic() + SYNTHETIC_WAIT_S
-            while not is_current(cfg):
-                if time.monotonic() > deadline:
-                    raise DataError("rank 0 did not finish building the synthetic benchmark in time",
-                                    where=cfg.bench.synthetic_dir,
-                                    fix="build it first: panovln build-data --synthetic-bench, then relaunch")
-                time.sleep(2.0)
-    if not cfg.bench.dataset:
-        paths = benchmark_paths(cfg.bench, cfg.bench.split)  # DataError with where to get it if missing
-    episodes = list(load_episodes(paths.episodes, gt_path=paths.gt if paths.gt is not None else "auto"))
-    if cfg.bench.name == "rxr" and not cfg.bench.dataset:
-        episodes = filter_languages(episodes, cfg.bench.languages, where=str(paths.episodes))
-    if cfg.bench.episodes is not None:
-        episodes = episodes[: cfg.bench.episodes]
-    if not episodes:
-        raise DataError("the benchmark split has no episodes", where=str(paths.episodes))
-    ep_path, scenes_dir = paths.episodes, paths.scenes_dir
-    check_unique_ids(episodes, str(ep_path))
-    return episodes, (str(scenes_dir) if scenes_dir is not None else None)
-
 
 def build_simulator(cfg: Any, scenes_dir: str | None) -> Any:
     from ..sim.base import make_simulator
@@ -185,7 +147,8 @@ def evaluate(loaded: LoadedConfig, out: str | Path, *, progress: Progress | None
     run_dir = Path(out)
     rank, world, launcher = detect_world(environ)
     require_tracker(cfg.eval.tracker, "eval")  # before the benchmark is built or a model loaded
-    episodes, scenes_dir = load_benchmark(cfg, progress=data_progress, build=rank == 0)
+    episodes, scenes_dir = load_episodes(cfg, progress=data_progress, build=rank == 0)
+    check_unique_ids(episodes, cfg.bench.dataset or f"{cfg.bench.name}/{cfg.bench.split}")
     check_resumable(run_dir, cfg)
     if rank == 0 and not (run_dir / META_FILE).exists():
         prepare_run_dir(run_dir, loaded, command=command)
@@ -275,7 +238,8 @@ def run_worker(run_dir: str | Path, rank: int, world: int, overrides: Sequence[s
     run_dir = Path(run_dir)
     loaded = load_config(str(run_dir / CURRENT_CONFIG), list(overrides))
     cfg = loaded.config
-    episodes, scenes_dir = load_benchmark(cfg)
+    episodes, scenes_dir = load_episodes(cfg)
+    check_unique_ids(episodes, cfg.bench.dataset or f"{cfg.bench.name}/{cfg.bench.split}")
     done = read_records(run_dir)
     mine = pending(shard_episodes(episodes, rank, world), done)
     parent = os.getppid()

@@ -29,7 +29,7 @@ def run_scenes_dir(run: RunDir) -> str:
     """Where the run's scenes live, resolved as ``panovln eval`` does: the benchmark's scenes
     directory (``<bench.synthetic_dir>/scenes`` for the synthetic benchmark, ``scene_datasets/``
     beside ``bench.data_dir`` for R2R-CE / RxR-CE), else ``sim.scenes_dir``."""
-    from ..episodes import benchmark_paths
+    from ..bench.paths import benchmark_paths
 
     try:
         return str(benchmark_paths(run.config.bench, run.config.bench.split, check=False).scenes_dir)
@@ -83,6 +83,112 @@ def _safe_name(s: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", s) or "episode"
 
 
+def _strategy_label(run: RunDir) -> str:
+    """The execution strategy as the video band names it (CGE, FIXED-k, RANDOM)."""
+    return (
+        str(run.cfg_value("cge.strategy", "cge")).upper()
+        if run.cfg_value("cge.strategy") != "fixed"
+        else f"fixed-{run.cfg_value('cge.fixed_k', '?')}"
+    )
+
+
+def _write_figures(out_dir: Path, rec: Any, tdmap: Any, goal: Any, success_r: float, marks: list, panos: list,
+                   captions: list[str], title: str, rc: Any, case: bool) -> dict[str, Any]:
+    """``topdown.png``, ``strip.png`` and (``case``) ``case.png``: their paths by name."""
+    from . import strip, topdown
+
+    out: dict[str, Any] = {}
+    out["topdown"] = topdown.render_topdown(
+        out_dir / "topdown.png",
+        tdmap,
+        rec.positions,
+        rec.reference_locations,
+        goal=goal,
+        success_radius=success_r,
+        markers=marks,
+        title=title,
+        dpi=rc.dpi,
+    )["path"]
+    out["strip"] = strip.render_strip(
+        out_dir / "strip.png",
+        panos,
+        [m[0] for m in marks],
+        rec.instruction,
+        rec.metrics,
+        captions=captions,
+        title=title,
+        dpi=rc.dpi,
+    )
+    if case:
+        out["case"] = strip.render_case(
+            out_dir / "case.png",
+            tdmap,
+            rec.positions,
+            rec.reference_locations,
+            goal,
+            success_r,
+            marks,
+            panos,
+            rec.instruction,
+            rec.metrics,
+            captions=captions,
+            title=title,
+            dpi=rc.dpi,
+        )["path"]
+    return out
+
+
+def _write_video(out_dir: Path, rec: Any, sim: Any, states: list, tdmap: Any, goal: Any, success_r: float,
+                 h_video: int, fps: float, strategy: str, rc: Any, progress: Progress | None,
+                 timing: dict[str, float]) -> dict[str, Any]:
+    """``video.mp4`` (one frame per position, the map inset); its timings go into ``timing``."""
+    from . import topdown
+    from . import video as video_mod
+
+    out: dict[str, Any] = {}
+    t3 = time.perf_counter()
+    raster = topdown.MapRaster(
+        tdmap,
+        rec.positions,
+        rec.reference_locations,
+        goal=goal,
+        success_radius=success_r,
+        max_size=int(h_video * rc.inset_fraction),
+    )
+    frames = (sim.render_erp(h_video, depth=False, state=s).rgb for s in states)
+    v = video_mod.write_episode_video(
+        out_dir / "video.mp4",
+        rec,
+        frames,
+        [s.heading for s in states],
+        raster,
+        erp_height=h_video,
+        fps=fps,
+        strategy=strategy,
+        progress=progress,
+    )
+    timing["video_s"] = time.perf_counter() - t3
+    timing.update({f"video_{k}": v for k, v in v["timing"].items()})
+    out["video"] = v["path"]
+    out["frames"] = v["frames"]
+    out["frame_size"] = v["size"]
+    return out
+
+
+def _write_rerun(rerun: str | Path, rec: Any, sim: Any, states: list, tdmap: Any, goal: Any, success_r: float,
+                 h_still: int, progress: Progress | None, timing: dict[str, float]) -> dict[str, Any]:
+    from .rerun_log import record_episode
+
+    out: dict[str, Any] = {}
+    t4 = time.perf_counter()
+    rr_res = record_episode(rerun, rec, sim, states, tdmap, goal=goal, success_radius=success_r,
+                            erp_height=h_still, progress=progress)
+    timing["rerun_s"] = time.perf_counter() - t4
+    out["rerun"] = rr_res["path"]
+    out["rerun_steps"] = rr_res["steps"]
+    return out
+
+
 def replay_episode(
     run: RunDir | str | Path,
     episode_id: str | int,
@@ -110,8 +216,6 @@ def replay_episode(
     Returns a dict of written paths plus ``"timing"`` (seconds per phase) and ``"frames"``.
     """
     from ..config.sections.replay import ReplayConfig
-    from . import strip, topdown
-    from . import video as video_mod
 
     if rerun is not None:
         from .rerun_log import import_rerun
@@ -129,11 +233,7 @@ def replay_episode(
     out_dir.mkdir(parents=True, exist_ok=True)
     success_r = float(run.cfg_value("eval.success_distance_m", 3.0))
     turn_deg = float(run.cfg_value("sim.turn_angle_deg", 15.0))
-    strategy = (
-        str(run.cfg_value("cge.strategy", "cge")).upper()
-        if run.cfg_value("cge.strategy") != "fixed"
-        else f"fixed-{run.cfg_value('cge.fixed_k', '?')}"
-    )
+    strategy = _strategy_label(run)
 
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -156,80 +256,15 @@ def replay_episode(
         t2 = time.perf_counter()
         title = f"episode {rec.episode_id} · {rec.scene_id}"
         result: dict[str, Any] = {"episode_id": rec.episode_id, "markers": idx}
-        result["topdown"] = topdown.render_topdown(
-            out_dir / "topdown.png",
-            tdmap,
-            rec.positions,
-            rec.reference_locations,
-            goal=goal,
-            success_radius=success_r,
-            markers=marks,
-            title=title,
-            dpi=rc.dpi,
-        )["path"]
-        result["strip"] = strip.render_strip(
-            out_dir / "strip.png",
-            panos,
-            [m[0] for m in marks],
-            rec.instruction,
-            rec.metrics,
-            captions=captions,
-            title=title,
-            dpi=rc.dpi,
-        )
-        if case:
-            result["case"] = strip.render_case(
-                out_dir / "case.png",
-                tdmap,
-                rec.positions,
-                rec.reference_locations,
-                goal,
-                success_r,
-                marks,
-                panos,
-                rec.instruction,
-                rec.metrics,
-                captions=captions,
-                title=title,
-                dpi=rc.dpi,
-            )["path"]
+        result.update(_write_figures(out_dir, rec, tdmap, goal, success_r, marks, panos, captions, title, rc,
+                                     case))
         timing["figures_s"] = time.perf_counter() - t2
         if video:
-            t3 = time.perf_counter()
-            raster = topdown.MapRaster(
-                tdmap,
-                rec.positions,
-                rec.reference_locations,
-                goal=goal,
-                success_radius=success_r,
-                max_size=int(h_video * rc.inset_fraction),
-            )
-            frames = (sim.render_erp(h_video, depth=False, state=s).rgb for s in states)
-            v = video_mod.write_episode_video(
-                out_dir / "video.mp4",
-                rec,
-                frames,
-                [s.heading for s in states],
-                raster,
-                erp_height=h_video,
-                fps=fps,
-                strategy=strategy,
-                progress=progress,
-            )
-            timing["video_s"] = time.perf_counter() - t3
-            timing.update({f"video_{k}": v for k, v in v["timing"].items()})
-            result["video"] = v["path"]
-            result["frames"] = v["frames"]
-            result["frame_size"] = v["size"]
+            result.update(_write_video(out_dir, rec, sim, states, tdmap, goal, success_r, h_video, fps,
+                                       strategy, rc, progress, timing))
         if rerun is not None:
-            from .rerun_log import record_episode
-
-            t4 = time.perf_counter()
-            rr_res = record_episode(rerun, rec, sim, states, tdmap, goal=goal, success_radius=success_r,
-                                    erp_height=h_still, progress=progress)
-            timing["rerun_s"] = time.perf_counter() - t4
-            result["rerun"] = rr_res["path"]
-            result["rerun_steps"] = rr_res["steps"]
+            result.update(_write_rerun(rerun, rec, sim, states, tdmap, goal, success_r, h_still, progress,
+                                       timing))
         result["timing"] = timing
         return result
     finally:

@@ -26,9 +26,9 @@ TRIAL_FILE = "TRIAL.jsonl"
 
 
 def find_episode(cfg: Any, episode_id: str) -> tuple[Any, str | None]:
-    from ..evaluation.evaluate import load_benchmark
+    from ..bench import load_episodes
 
-    episodes, scenes_dir = load_benchmark(cfg.model_copy(update={"bench": cfg.bench.model_copy(
+    episodes, scenes_dir = load_episodes(cfg.model_copy(update={"bench": cfg.bench.model_copy(
         update={"episodes": None})}))
     for ep in episodes:
         if str(ep.episode_id) == str(episode_id):

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..episodes import Episode, Goal
+from ..bench.format import Episode, Goal
 from ..erp import heading_to_quat
 from ..instructions.context import RouteContext
 from ..instructions.pipeline import STAGE_REFINE, build_instruction
@@ -95,7 +95,7 @@ def route_to_episode(route: Route, episode_id: str, text: str, sim: Any, extra: 
                  instruction_text=text, trajectory_id=episode_id, reference_path=route.waypoints,
                  geodesic_distance=float(sim.geodesic_distance(route.start, route.goal)),
                  gt_actions=list(route.actions), gt_locations=list(route.locations), extra=extra)
-    from ..episodes import episode_to_json
+    from ..bench.format import episode_to_json
 
     return {"episode": episode_to_json(ep, int_id=False), "gt": {"actions": ep.gt_actions,
             "locations": [[float(v) for v in p] for p in ep.gt_locations]}}

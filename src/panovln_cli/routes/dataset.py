@@ -35,6 +35,21 @@ def data_config_hash(cfg: Any) -> str:
     return hashlib.sha256(json.dumps(keys, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def replaced_config_hash(out_dir: str | Path, cfg: Any) -> str | None:
+    """The config hash of the dataset in ``out_dir`` when it was built from another configuration (its
+    scenes are rebuilt and replace it), else None (no dataset there, an unreadable one, or this config's)."""
+    from ..errors import DataError
+
+    path = Path(out_dir) / "dataset.json"
+    if not path.is_file():
+        return None
+    try:
+        old = read_json(path).get("config_hash")
+    except (DataError, AttributeError):
+        return None
+    return old if old and old != data_config_hash(cfg) else None
+
+
 def plan_scenes(cfg: Any, out: Path) -> list[dict]:
     """The scenes to process: real meshes under ``data.scenes_dir`` or procedural houses to make."""
     d = cfg.data
@@ -137,14 +152,14 @@ def build_dataset(cfg: Any, out_dir: str | Path, *, progress: Progress | None = 
 
 def merge(cfg: Any, out: Path, docs: list[dict]) -> dict:
     """Write the episode files, samples and the report from the per-scene results (in plan order)."""
-    from ..episodes import load_episodes, save_episodes
+    from ..bench.format import read_episodes, save_episodes
     from ..io import atomic_write_json as _wj
 
     eps_json = [e for d in docs for e in d["episodes"]]
     tmp = out / "work" / "_merged.json.gz"
     _wj(tmp, {"episodes": [e["episode"] for e in eps_json]}, indent=None)
     _wj(out / "work" / "_merged_gt.json.gz", {e["episode"]["episode_id"]: e["gt"] for e in eps_json}, indent=None)
-    episodes = load_episodes(tmp) if eps_json else []
+    episodes = read_episodes(tmp) if eps_json else []
     save_episodes(out / "episodes" / "train" / "train.json.gz", episodes, int_ids=False)
     lines = [dumps(s) for d in docs for s in d["samples"]]
     atomic_write_text(out / "samples" / "train.jsonl", "\n".join(lines) + ("\n" if lines else ""))

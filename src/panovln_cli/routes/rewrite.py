@@ -30,10 +30,10 @@ from .verify import replay_reaches_goal
 
 def rewrite_episodes(cfg: Any, episodes_path: str | Path, scenes_dir: str | Path, out_path: str | Path, *,
                      progress: Callable[[int, int, str], None] | None = None) -> dict:
-    from ..episodes import load_episodes, save_episodes
+    from ..bench.format import read_episodes, save_episodes
     from ..sim.base import make_simulator
 
-    eps = load_episodes(episodes_path)
+    eps = read_episodes(episodes_path)
     by_scene: dict[str, list] = defaultdict(list)
     for e in eps:
         by_scene[e.scene_id].append(e)

@@ -49,18 +49,15 @@ class DepthPairs:
 
 def benchmark_houses(cfg: Any, split: str, bench: Any = None, progress: Progress | None = None):
     """(scenes dir, [(house, scene id)], manifest hash) of ``split``'s houses of a synthetic benchmark
-    (``bench`` or ``cfg.bench``); built first when missing, never rebuilt over other settings."""
-    from ..synthetic import SYNTHETIC_VERSION, config_hash, ensure_synthetic_benchmark, read_manifest
+    (``bench`` or ``cfg.bench``), under the one rebuild rule (``bench.synthetic.ensure_synthetic_benchmark``):
+    built first when missing, never rebuilt over other settings."""
+    from ..bench.manifest import read_manifest
+    from ..bench.synthetic import ensure_synthetic_benchmark
 
     c = cfg if bench is None else cfg.model_copy(update={"bench": bench})
     where = "bench.*" if bench is None else "geometry_pretrain.val_bench.*"
-    old = read_manifest(c.bench.synthetic_dir) or {}
-    if old.get("config_hash") and old["config_hash"] != config_hash(c) and old.get("version") == SYNTHETIC_VERSION:
-        raise DataError(f"{c.bench.synthetic_dir} holds a synthetic benchmark built from other settings "
-                        f"({old['config_hash']}; this config gives {config_hash(c)})", where=where,
-                        fix="set the bench keys it was built with (see the -c preset) or another synthetic_dir")
     cb = (lambda d, t, m: progress(d, t, f"benchmark: {m}")) if progress else None
-    root = Path(ensure_synthetic_benchmark(c, progress=cb))
+    root = Path(ensure_synthetic_benchmark(c, progress=cb, where=where))
     man = read_manifest(root) or {}
     houses = list(man.get("houses", {}).get(split, []))
     if not houses:

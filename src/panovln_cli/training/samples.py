@@ -166,14 +166,18 @@ SCENES_DIR_KEY = "_scenes_dir"  # Episode.extra key: where the episode's scenes 
 def load_training_episodes(cfg: Any, progress: Callable | None = None) -> list[Any]:
     """Episodes of every ``train.data`` source, each tagged with its scenes directory.
 
-    ``synthetic:SPLIT`` builds the synthetic benchmark on first use; ``r2r:SPLIT`` / ``rxr:SPLIT``
-    read the VLN-CE files under ``bench.data_dir``; anything else is an episode file
-    (``*.json.gz`` with its ``*_gt.json.gz``) whose scenes are in ``sim.scenes_dir``. A suffix
-    ``@N`` on any source uses N of its episodes (drawn with ``train.seed``, nested across N).
+    ``synthetic:SPLIT`` / ``r2r:SPLIT`` / ``rxr:SPLIT`` load that benchmark split with
+    :func:`~panovln_cli.bench.load_episodes` (the one rule eval uses: the synthetic benchmark is
+    built on first use and never rebuilt over one of other settings; ``bench.episodes`` and
+    ``bench.dataset`` are eval's and do not apply); anything else is an episode file
+    (``*.json.gz`` with its ``*_gt.json.gz``) or a directory holding one, whose scenes are in
+    ``sim.scenes_dir``. A suffix ``@N`` on any source uses N of its episodes (drawn with
+    ``train.seed``, nested across N).
     """
     from pathlib import Path
 
-    from .. import episodes as ep_mod
+    from ..bench import load_episodes
+    from ..bench.format import read_episodes
 
     out: list[Any] = []
     for spec in cfg.train.data:
@@ -188,17 +192,11 @@ def load_training_episodes(cfg: Any, progress: Callable | None = None) -> list[A
                     raise DataError(f"expected one episode file in {path}, found {len(cands)}", where="train.data",
                                     fix="name the episode file itself (e.g. data/routes/train/train.json.gz)")
                 path = cands[0]
-            eps = ep_mod.load_episodes(path)
+            eps = read_episodes(path)
             scenes = cfg.sim.scenes_dir
         else:
-            bench = cfg.bench.model_copy(update={"name": kind, "split": split})
-            if kind == "synthetic":
-                _ensure_synthetic(cfg, progress)
-            paths = ep_mod.benchmark_paths(bench, split)
-            eps = ep_mod.load_episodes(paths.episodes)
-            if kind == "rxr":
-                eps = ep_mod.filter_languages(eps, cfg.bench.languages, where=str(paths.episodes))
-            scenes = str(paths.scenes_dir)
+            bench = cfg.bench.model_copy(update={"name": kind, "split": split, "episodes": None, "dataset": None})
+            eps, scenes = load_episodes(cfg.model_copy(update={"bench": bench}), split, progress=progress)
         if limit is not None:
             eps = subset_episodes(list(eps), limit, int(cfg.train.seed), spec)
         for e in eps:
@@ -207,24 +205,3 @@ def load_training_episodes(cfg: Any, progress: Callable | None = None) -> list[A
     if cfg.train.max_episodes is not None:
         out = out[: cfg.train.max_episodes]
     return out
-
-
-def _ensure_synthetic(cfg: Any, progress: Callable | None) -> None:
-    """Build the synthetic benchmark on first use; never rebuild one made from other settings.
-
-    Its config hash covers the houses, the episode rules and ``eval.max_steps`` / ``sim`` motion
-    settings; rebuilding silently would replace the training episodes (and their cached frames).
-    One written by an older generator version (``SYNTHETIC_VERSION``) is stale and is rebuilt.
-    """
-    from ..synthetic import SYNTHETIC_VERSION, config_hash, ensure_synthetic_benchmark, read_manifest
-
-    manifest = read_manifest(cfg.bench.synthetic_dir) or {}
-    old = manifest.get("config_hash")
-    if old and old != config_hash(cfg) and manifest.get("version") == SYNTHETIC_VERSION:
-        raise DataError(f"{cfg.bench.synthetic_dir} holds a synthetic benchmark built from other settings "
-                        f"({old}; this config gives {config_hash(cfg)}), and training would rebuild it",
-                        where="bench.* / eval.max_steps / sim.*",
-                        fix="train with the settings it was built with (the -c preset, without --set overrides "
-                            "of bench.*, eval.max_steps or sim motion keys), point bench.synthetic_dir elsewhere, "
-                            "or delete the directory to rebuild it")
-    ensure_synthetic_benchmark(cfg, progress=progress)
