@@ -74,16 +74,8 @@ def _layer_selection(model: Any, spec: str) -> tuple[list[int], list[int]]:
     return chosen, [full.index(i) for i in chosen]
 
 
-def policy_attention(
-    policy: Any, erp_img: np.ndarray, instruction: str, *, layers: str = "all", label: str = ""
-) -> AttentionMap:
-    """Attention of one :class:`~panovln_cli.policy.model.PanoVLNPolicy` (eager attention)."""
-    import torch
-
-    from ..policy.decoding import greedy_decode
-    from ..policy.inputs import build_call_inputs
-
-    cfg, net = policy.cfg, policy.network
+def _check_attention_policy(cfg: Any, net: Any, label: str) -> None:
+    """An ERP policy whose VLM runs eager attention (the only one that returns the weights)."""
     if cfg.observation != "erp":
         raise DataError("the attention figure needs an ERP policy (policy.observation = erp)", where=label)
     impl = getattr(net.vlm.config, "_attn_implementation", None)
@@ -93,15 +85,16 @@ def policy_attention(
             where="policy.attn_implementation",
             fix="load the checkpoint with attn_implementation=eager",
         )
-    call = build_call_inputs(
-        net.backbone,
-        cfg,
-        instruction,
-        erp_img,
-        [],
-        [],
-        geometry_cfg=cfg.geometry if net.uses_geometry else None,
-    )
+
+
+def _forward_with_attentions(policy: Any, call: Any) -> tuple[Any, list[int], list[int], Any]:
+    """Greedy decode, then one forward pass over prompt + answer with the attention weights:
+    (decode result, prompt ids, answer ids, model output)."""
+    import torch
+
+    from ..policy.decoding import greedy_decode
+
+    net = policy.network
     with torch.inference_mode():
         feats = net.encode_each([p for p in call.images if p is not None])
         if net.uses_geometry and call.geometry_input is not None:
@@ -133,6 +126,15 @@ def policy_attention(
             mm_encoder_outputs=net.backbone.encoder_outputs(feats),
             output_attentions=True,
         )
+    return res, base, answer, out
+
+
+def _image_heat(out: Any, net: Any, layers: str, call: Any, base: list[int], answer: list[int],
+                label: str) -> tuple[np.ndarray, float, list[int]]:
+    """The answer tokens' attention over the current image's tokens, averaged over the picked layers
+    and heads: (heat map normalised to sum 1, share of all attention, the model layers)."""
+    import torch
+
     atts = [a for a in (out.attentions or ()) if a is not None]
     model_layers, picks = _layer_selection(net.vlm, layers)
     if not atts or max(picks) >= len(atts):
@@ -152,6 +154,28 @@ def policy_attention(
     heat = (sub / share if share > 0 else np.full(n_img, 1.0 / n_img)).reshape(
         call.current_rows, call.current_cols
     )
+    return heat, share, model_layers
+
+
+def policy_attention(
+    policy: Any, erp_img: np.ndarray, instruction: str, *, layers: str = "all", label: str = ""
+) -> AttentionMap:
+    """Attention of one :class:`~panovln_cli.policy.model.PanoVLNPolicy` (eager attention)."""
+    from ..policy.inputs import build_call_inputs
+
+    cfg, net = policy.cfg, policy.network
+    _check_attention_policy(cfg, net, label)
+    call = build_call_inputs(
+        net.backbone,
+        cfg,
+        instruction,
+        erp_img,
+        [],
+        [],
+        geometry_cfg=cfg.geometry if net.uses_geometry else None,
+    )
+    res, base, answer, out = _forward_with_attentions(policy, call)
+    heat, share, model_layers = _image_heat(out, net, layers, call, base, answer, label)
     return AttentionMap(
         heat,
         share,

@@ -92,6 +92,15 @@ def _strategy_label(run: RunDir) -> str:
     )
 
 
+def _render_stills(sim: Any, states: list, idx: list[int], height: int,
+                   timing: dict[str, float]) -> tuple[list[Any], list[str]]:
+    """The panoramas at the marked positions and their captions."""
+    t1 = time.perf_counter()
+    panos = [sim.render_erp(height, depth=False, state=states[i]).rgb for i in idx]
+    timing["render_stills_s"] = time.perf_counter() - t1
+    return panos, [f"step {i}" for i in idx]
+
+
 def _write_figures(out_dir: Path, rec: Any, tdmap: Any, goal: Any, success_r: float, marks: list, panos: list,
                    captions: list[str], title: str, rc: Any, case: bool) -> dict[str, Any]:
     """``topdown.png``, ``strip.png`` and (``case``) ``case.png``: their paths by name."""
@@ -249,10 +258,7 @@ def replay_episode(
         goal = rec.goal_position
         idx = choose_markers(rec, n_markers, steps)
         marks = [(k + 1, rec.positions[i]) for k, i in enumerate(idx)]
-        t1 = time.perf_counter()
-        panos = [sim.render_erp(h_still, depth=False, state=states[i]).rgb for i in idx]
-        captions = [f"step {i}" for i in idx]
-        timing["render_stills_s"] = time.perf_counter() - t1
+        panos, captions = _render_stills(sim, states, idx, h_still, timing)
         t2 = time.perf_counter()
         title = f"episode {rec.episode_id} · {rec.scene_id}"
         result: dict[str, Any] = {"episode_id": rec.episode_id, "markers": idx}

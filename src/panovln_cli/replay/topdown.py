@@ -90,27 +90,8 @@ def spread_markers(
     return out
 
 
-def draw_topdown(
-    ax: Any,
-    tdmap: TopDownMap,
-    executed: np.ndarray,
-    reference: np.ndarray,
-    *,
-    goal: np.ndarray | None = None,
-    success_radius: float = SUCCESS_DISTANCE_M,
-    markers: Sequence[tuple[int, np.ndarray]] = (),
-    view: View | None = None,
-    legend: bool = True,
-    title: str | None = None,
-) -> View:
-    """Draw the map on matplotlib axes in world metres; returns the view used."""
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle
-
-    executed = np.asarray(executed, dtype=np.float64).reshape(-1, 3)
-    reference = np.asarray(reference, dtype=np.float64).reshape(-1, 3)
-    if view is None:
-        view = choose_view(tdmap, [executed, reference], goal, success_radius)
+def _draw_map(ax: Any, tdmap: TopDownMap) -> None:
+    """The walkable mask in world metres (outside it reads as not walkable)."""
     rows, cols = tdmap.mask.shape
     ox, oz = tdmap.origin_xz
     ax.set_facecolor(style.mpl_rgb(style.BLOCKED_RGB))  # outside the map reads as not walkable
@@ -121,6 +102,13 @@ def draw_topdown(
         extent=(ox, ox + cols * tdmap.cell_m, oz + rows * tdmap.cell_m, oz),
         zorder=0,
     )
+
+
+def _draw_paths(ax: Any, executed: np.ndarray, reference: np.ndarray, goal: np.ndarray | None,
+                success_radius: float) -> None:
+    """Success circle, reference (green), executed path (blue) with its start, and the goal star."""
+    from matplotlib.patches import Circle
+
     blue, green, red = (style.mpl_rgb(c) for c in (style.EXECUTED_RGB, style.REFERENCE_RGB, style.GOAL_RGB))
     if goal is not None:
         ax.add_patch(
@@ -154,6 +142,10 @@ def draw_topdown(
         )
     if goal is not None:
         ax.plot([goal[0]], [goal[2]], marker="*", markersize=16, color=red, markeredgecolor="white", zorder=5)
+
+
+def _draw_markers(ax: Any, markers: Sequence[tuple[int, np.ndarray]], view: View) -> None:
+    """Numbered markers; several on one spot fan out with a leader line."""
     for num, p, (ox_, oz_) in zip(
         [m[0] for m in markers], [m[1] for m in markers], spread_markers([m[1] for m in markers], view)
     ):
@@ -171,6 +163,43 @@ def draw_topdown(
             zorder=6,
         )
         ax.text(p[0], p[2], str(num), ha="center", va="center", fontsize=8, fontweight="bold", zorder=7)
+
+
+def _draw_legend(ax: Any, success_radius: float) -> None:
+    from matplotlib.lines import Line2D
+
+    blue, green, red = (style.mpl_rgb(c) for c in (style.EXECUTED_RGB, style.REFERENCE_RGB, style.GOAL_RGB))
+    handles = [
+        Line2D([], [], color=blue, lw=style.LINE_WIDTH, label="executed"),
+        Line2D([], [], color=green, lw=style.LINE_WIDTH, label="reference"),
+        Line2D([], [], color=style.mpl_rgb(style.START_RGB), marker="o", lw=0, label="start"),
+        Line2D([], [], color=red, marker="*", markersize=11, lw=0, label="goal"),
+        Line2D([], [], color=red, ls="--", lw=1.4, label=f"{success_radius:g} m success"),
+    ]
+    ax.legend(handles=handles, loc="best", fontsize=7, framealpha=0.85)
+
+
+def draw_topdown(
+    ax: Any,
+    tdmap: TopDownMap,
+    executed: np.ndarray,
+    reference: np.ndarray,
+    *,
+    goal: np.ndarray | None = None,
+    success_radius: float = SUCCESS_DISTANCE_M,
+    markers: Sequence[tuple[int, np.ndarray]] = (),
+    view: View | None = None,
+    legend: bool = True,
+    title: str | None = None,
+) -> View:
+    """Draw the map on matplotlib axes in world metres; returns the view used."""
+    executed = np.asarray(executed, dtype=np.float64).reshape(-1, 3)
+    reference = np.asarray(reference, dtype=np.float64).reshape(-1, 3)
+    if view is None:
+        view = choose_view(tdmap, [executed, reference], goal, success_radius)
+    _draw_map(ax, tdmap)
+    _draw_paths(ax, executed, reference, goal, success_radius)
+    _draw_markers(ax, markers, view)
     ax.set_xlim(view.x0, view.x1)
     ax.set_ylim(view.z1, view.z0)  # +Z downwards, like the map's rows
     ax.set_aspect("equal")
@@ -180,14 +209,7 @@ def draw_topdown(
     if title:
         ax.set_title(title, fontsize=style.FONT_SIZE)
     if legend:
-        handles = [
-            Line2D([], [], color=blue, lw=style.LINE_WIDTH, label="executed"),
-            Line2D([], [], color=green, lw=style.LINE_WIDTH, label="reference"),
-            Line2D([], [], color=style.mpl_rgb(style.START_RGB), marker="o", lw=0, label="start"),
-            Line2D([], [], color=red, marker="*", markersize=11, lw=0, label="goal"),
-            Line2D([], [], color=red, ls="--", lw=1.4, label=f"{success_radius:g} m success"),
-        ]
-        ax.legend(handles=handles, loc="best", fontsize=7, framealpha=0.85)
+        _draw_legend(ax, success_radius)
     return view
 
 
