@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -126,6 +127,28 @@ def replay(
     out: str | None,
 ) -> None:
     """Re-render a logged episode (map, strip, case figure, mp4), a robot trial, a plot or attention."""
+    _check_modes(episode, html, rerun, trials, plot, attention)
+    loaded = load(config, overrides)
+    rc = loaded.config.replay
+    if attention:
+        return _attention(inputs, episode, attention, image, instruction, clause, step, scenes_dir, loaded, out)
+    if plot is not None:
+        return _plot(inputs, plot, metric, rc, out)
+    if html:
+        _html_report(inputs, episodes, video or rc.video, scenes_dir, rc, out)
+        return
+    if episodes is not None:
+        raise ConfigError(
+            "--episodes bounds the --html report", where="--episodes", fix="add --html, or use --episode ID"
+        )
+    if trials:
+        return _trials(trials, frame, markers, rc, out)
+    _episode(inputs, episode, video, rerun, steps, markers, scenes_dir, rc, out)
+
+
+def _check_modes(episode: str | None, html: bool, rerun: str | None, trials: tuple[str, ...], plot: str | None,
+                 attention: tuple[str, ...]) -> None:
+    """Exactly one mode; --rerun only with --episode."""
     modes = [
         m
         for m, on in (
@@ -150,82 +173,83 @@ def replay(
             where="--rerun",
             fix="use it with RUN --episode ID (robot trials: panovln serve-robot --sim/--go2 … --rerun FILE.rrd)",
         )
-    loaded = load(config, overrides)
-    rc = loaded.config.replay
+
+
+def _attention(inputs: tuple[str, ...], episode: str | None, attention: tuple[str, ...], image: str | None,
+               instruction: str | None, clause: str | None, step: int | None, scenes_dir: str | None, loaded: Any,
+               out: str | None) -> None:
     from ..console import plain
+    from ..replay.attention import attention_case
 
-    if attention:
-        from ..replay.attention import attention_case
-
-        # `--attention A B …`: positional arguments are further checkpoints, except the last one
-        # when --episode names an episode of it (then it is the RUN)
-        extra = list(inputs)
-        run = extra.pop() if episode is not None and extra else None
-        ckpts = [*attention, *extra]
-        if len(ckpts) > 2:
-            raise ConfigError(
-                f"--attention takes one or two checkpoints, got {len(ckpts)}",
-                where="--attention",
-                fix="pass CKPT [CKPT2] (and RUN last when using --episode)",
-            )
-        res = attention_case(
-            ckpts,
-            out or "attention",
-            image=image,
-            instruction=instruction,
-            clause=clause,
-            run=run,
-            episode=episode,
-            step=step,
-            policy_cfg=loaded.config.policy,
-            replay_cfg=rc,
-            scenes_dir=scenes_dir,
-        )
-        plain(str(res["png"]), err=False)
-        return
-    if plot is not None:
-        from ..replay.plots import make_plot
-
-        res = make_plot(
-            plot,
-            list(inputs),
-            out or "figures",
-            metric=metric,
-            dpi=rc.dpi,
-            bin_deg=rc.turn_bin_deg,
-            min_deg=rc.turn_min_deg,
-        )
-        plain(str(res["png"]), err=False)
-        plain(str(res["csv"]), err=False)
-        return
-    if html:
-        _html_report(inputs, episodes, video or rc.video, scenes_dir, rc, out)
-        return
-    if episodes is not None:
+    rc = loaded.config.replay
+    # `--attention A B …`: positional arguments are further checkpoints, except the last one
+    # when --episode names an episode of it (then it is the RUN)
+    extra = list(inputs)
+    run = extra.pop() if episode is not None and extra else None
+    ckpts = [*attention, *extra]
+    if len(ckpts) > 2:
         raise ConfigError(
-            "--episodes bounds the --html report", where="--episodes", fix="add --html, or use --episode ID"
+            f"--attention takes one or two checkpoints, got {len(ckpts)}",
+            where="--attention",
+            fix="pass CKPT [CKPT2] (and RUN last when using --episode)",
         )
-    if trials:
-        from ..replay.trial import render_trial
+    res = attention_case(
+        ckpts,
+        out or "attention",
+        image=image,
+        instruction=instruction,
+        clause=clause,
+        run=run,
+        episode=episode,
+        step=step,
+        policy_cfg=loaded.config.policy,
+        replay_cfg=rc,
+        scenes_dir=scenes_dir,
+    )
+    plain(str(res["png"]), err=False)
 
-        for t in trials:
-            tp = Path(t)
-            target = (Path(out) / f"{tp.stem}.png") if out else tp.with_suffix(".png")
-            res = render_trial(target, tp, frame=frame, dpi=rc.dpi, markers=markers or rc.markers)  # type: ignore[arg-type]
-            plain(str(res["path"]), err=False)
-        return
+
+def _plot(inputs: tuple[str, ...], plot: str, metric: str, rc: Any, out: str | None) -> None:
+    from ..console import plain
+    from ..replay.plots import make_plot
+
+    res = make_plot(
+        plot,
+        list(inputs),
+        out or "figures",
+        metric=metric,
+        dpi=rc.dpi,
+        bin_deg=rc.turn_bin_deg,
+        min_deg=rc.turn_min_deg,
+    )
+    plain(str(res["png"]), err=False)
+    plain(str(res["csv"]), err=False)
+
+
+def _trials(trials: tuple[str, ...], frame: str, markers: int | None, rc: Any, out: str | None) -> None:
+    from ..console import plain
+    from ..replay.trial import render_trial
+
+    for t in trials:
+        tp = Path(t)
+        target = (Path(out) / f"{tp.stem}.png") if out else tp.with_suffix(".png")
+        res = render_trial(target, tp, frame=frame, dpi=rc.dpi, markers=markers or rc.markers)  # type: ignore[arg-type]
+        plain(str(res["path"]), err=False)
+
+
+def _episode(inputs: tuple[str, ...], episode: str | None, video: bool, rerun: str | None, steps: str | None,
+             markers: int | None, scenes_dir: str | None, rc: Any, out: str | None) -> None:
+    from ..console import Tracker, plain
+    from ..replay.episode import replay_episode
+
     if len(inputs) != 1:
         raise ConfigError(
             "--episode replays one RUN directory",
             where="RUN",
             fix="pass exactly one eval run directory: panovln replay RUN --episode ID",
         )
-    from ..replay.episode import replay_episode
-
     with_video = video or rc.video
     phases = int(with_video) + int(rerun is not None)  # each renders one frame per position
-    from ..console import Tracker
-
     with Tracker("video frames" if phases == 1 and with_video else "frames", phases=phases) as cb:
         res = replay_episode(
             inputs[0],
@@ -253,8 +277,8 @@ def replay(
 def _html_report(inputs: tuple[str, ...], episodes: str | None, video: bool, scenes_dir: str | None,
                  rc: object, out: str | None) -> None:
     from ..console import Tracker, plain
-    from ..rundir import RunDir
     from ..replay.report import build_report, parse_episode_bound
+    from ..rundir import RunDir
 
     if len(inputs) != 1:
         raise ConfigError(
