@@ -72,13 +72,14 @@ def main() -> None:
 
     from panovln_cli.bench import load_episodes
     from panovln_cli.config import load_config
-    from panovln_cli.evaluation.evaluate import build_policy, build_simulator
     from panovln_cli.io import read_jsonl
     from panovln_cli.metrics.realworld import load_trial, mean_of
+    from panovln_cli.policy.base import build_policy
     from panovln_cli.robot.client import run_trial
     from panovln_cli.robot.server import create_app
     from panovln_cli.robot.sim_robot import SimRobot
     from panovln_cli.robot.tracked_policy import SimTrackedPolicy
+    from panovln_cli.sim.base import build_simulator
     from panovln_cli.trial_log import stationary_intervals
 
     root = a.synthetic_dir or tempfile.mkdtemp(prefix="bench-async-")
@@ -96,9 +97,9 @@ def main() -> None:
     idles: dict[str, list[float]] = {"sync": [], "async": []}
     for ep in episodes:
         for mode in ("sync", "async"):
-            server_sim = build_simulator(cfg, scenes_dir)
+            server_sim = build_simulator(cfg.sim, scenes_dir)
             policy = EmulatedLatency(SimTrackedPolicy(build_policy(cfg), server_sim, ep), a.latency)
-            robot_sim = build_simulator(cfg, scenes_dir)
+            robot_sim = build_simulator(cfg.sim, scenes_dir)
             robot = SimRobot(robot_sim, cfg, ep)
             with LiveServer(create_app(policy, cfg, model_id="oracle+latency")) as srv:
                 res = run_trial(robot, cfg, ep.instruction_text, out / f"{ep.episode_id}-{mode}", server_url=srv.url,

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from panovln_cli.config import load_config
-from panovln_cli.routes.dataset import build_dataset
+from panovln_cli.datagen.dataset import build_dataset
 
 
 def run(workers: int, scenes: int, routes: int, root: Path) -> tuple[float, dict]:

@@ -19,12 +19,7 @@ ROOT = Path(panovln_cli.__file__).resolve().parent
 
 # Edges ignored when looking for cycles, each with the reason it is still there. Keep it short:
 # a cycle through any other edge still fails.
-ALLOWED_EDGES = {
-    # routes/build.py, rewrite.py and dataset.py are the build-data pipeline (routes + instructions);
-    # instructions/ rightly uses the route types (AreaMap, GridFrame, BranchingPoint). Fix: move
-    # the pipeline above both (with the bench/ package work), then delete this entry.
-    ("routes", "instructions"): "build-data pipeline still lives in routes/",
-}
+ALLOWED_EDGES: dict[tuple[str, str], str] = {}  # none left: the build-data pipeline moved to datagen/ (issue 17)
 
 
 def _node(parts: list[str]) -> str:

@@ -1,12 +1,21 @@
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from panovln_cli.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.config.sections.data import SAMPLE_STRIDE, DataConfig
 from panovln_cli.config.sections.policy import PREDICTION_HORIZON
-from panovln_cli.policy.actions import FORWARD, LEFT, RIGHT, STOP
-from panovln_cli.sampling import (decision_states, expert_target, grid_states, normalise_actions,
-                                  random_states, select_states, select_states_from_config,
-                                  target_overlap, termination_states, turn_onset_states)
+from panovln_cli.sampling import (
+    decision_states,
+    expert_target,
+    grid_states,
+    normalise_actions,
+    random_states,
+    select_states,
+    select_states_from_config,
+    target_overlap,
+    termination_states,
+    turn_onset_states,
+)
 
 F, L, R, S = FORWARD, LEFT, RIGHT, STOP
 

@@ -24,7 +24,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .policy.actions import LEFT, RIGHT, STOP, pad_with_stop
+from .actions import LEFT, RIGHT, STOP, pad_with_stop
 
 STRATEGIES = ("decision", "random")
 

@@ -40,7 +40,7 @@ def test_build_data_bad_scenes_dir_is_exit_2(tmp_path, capsys):
 def test_rebuilding_data_of_another_config_is_announced(tmp_path, capsys):
     from panovln_cli.cli.build_data import _note_replaced_dataset
     from panovln_cli.config import load_config
-    from panovln_cli.routes.dataset import data_config_hash, replaced_config_hash
+    from panovln_cli.datagen.dataset import data_config_hash, replaced_config_hash
 
     cfg = load_config("base/cpu").config
     assert replaced_config_hash(tmp_path, cfg) is None  # nothing there

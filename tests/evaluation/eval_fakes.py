@@ -114,5 +114,5 @@ def patch_evaluation(monkeypatch, eps, sim_factory=PlaneSim):
 
     monkeypatch.setattr(ev, "load_episodes",
                         lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
-    monkeypatch.setattr(ev, "build_simulator", lambda cfg, scenes_dir: sim_factory())
+    monkeypatch.setattr(ev, "build_simulator", lambda sim_cfg, scenes_dir: sim_factory())
     return eps

@@ -15,8 +15,8 @@ from panovln_cli.config import load_config
 from panovln_cli.errors import ConfigError
 from panovln_cli.evaluation import evaluate as ev
 from panovln_cli.evaluation.batched import run_batched
-from panovln_cli.evaluation.reference import ForwardPolicy, OraclePolicy, RandomPolicy
 from panovln_cli.evaluation.runner import EpisodeRunner, run_episodes
+from panovln_cli.policy.reference import ForwardPolicy, OraclePolicy, RandomPolicy
 from panovln_cli.rundir import read_records
 from panovln_cli.sim.base import Observation
 

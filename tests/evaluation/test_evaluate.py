@@ -142,5 +142,5 @@ def test_habitat_import_failure_gives_the_one_conda_line(monkeypatch):
 
     monkeypatch.setattr(sim_base, "make_simulator", broken)
     with pytest.raises(MissingDependencyError) as e:
-        ev.build_simulator(load_config("base/cpu", ["sim.backend=habitat"]).config, None)
+        ev.build_simulator(load_config("base/cpu", ["sim.backend=habitat"]).config.sim, None)
     assert INSTALL in str(e.value) and "--bench synthetic" in str(e.value)

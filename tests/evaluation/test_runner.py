@@ -8,10 +8,10 @@ from eval_fakes import PlaneSim, make_episode
 
 from panovln_cli.cge import CGE, FixedK, RandomK
 from panovln_cli.config import load_config
-from panovln_cli.evaluation.reference import ForwardPolicy, OraclePolicy, RandomPolicy
 from panovln_cli.evaluation.runner import EpisodeRunner, SimFrameHistory
 from panovln_cli.metrics.nav import compare_metrics, metrics_of_record
 from panovln_cli.policy.base import one_hot_plan
+from panovln_cli.policy.reference import ForwardPolicy, OraclePolicy, RandomPolicy
 
 
 def cfg(*over):

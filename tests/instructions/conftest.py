@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from panovln_cli.actions import FORWARD, RIGHT, STOP
 from panovln_cli.instructions.context import RouteContext
 from panovln_cli.instructions.segments import RouteTrace, split_route
 from panovln_cli.instructions.semantics import Semantics
-from panovln_cli.policy.actions import FORWARD, RIGHT, STOP
 from panovln_cli.routes.areas import segment_areas
 from panovln_cli.routes.branching import GridFrame, find_branching_points
 

@@ -7,10 +7,10 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from panovln_cli.actions import ACTIONS
 from panovln_cli.config.sections.policy import IMAGE_MAX_PIXELS, IMAGE_MIN_PIXELS, PolicyConfig
 from panovln_cli.errors import ConfigError, DataError
 from panovln_cli.policy import backbone as bbm
-from panovln_cli.policy.actions import ACTIONS
 from panovln_cli.policy.processors import make_image_processor
 from panovln_cli.policy.prompt import render_prompt
 from panovln_cli.policy.tiny_tokenizer import SPECIAL_TOKENS, build_tiny_tokenizer

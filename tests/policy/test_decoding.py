@@ -7,8 +7,8 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from panovln_cli.actions import ACTIONS, normalise_over_actions
 from panovln_cli.config.sections.policy import PREDICTION_HORIZON, PolicyConfig
-from panovln_cli.policy.actions import ACTIONS, normalise_over_actions
 from panovln_cli.policy.backbone import build_tiny_backbone
 from panovln_cli.policy.decoding import ActionVocabulary, greedy_decode, sequence_word_scores
 from panovln_cli.policy.inputs import build_call_inputs

@@ -9,9 +9,9 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from panovln_cli.actions import ACTIONS
 from panovln_cli.config import load_config
 from panovln_cli.errors import DataError
-from panovln_cli.policy.actions import ACTIONS
 from panovln_cli.policy.base import ListHistory, Plan, Policy, PolicyInput, make_policy
 from panovln_cli.policy.model import FUSION_FILE, GEOMETRY_FILE, POLICY_FILE, PanoVLNPolicy
 

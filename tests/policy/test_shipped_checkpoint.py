@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from panovln_cli.policy.actions import ACTIONS
+from panovln_cli.actions import ACTIONS
 from panovln_cli.policy.base import ListHistory, PolicyInput
 
 SHIPPED = Path(__file__).resolve().parents[2] / "checkpoints" / "tiny-synthetic"

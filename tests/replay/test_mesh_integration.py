@@ -14,8 +14,8 @@ def _eval_record(sim, cfg, scene_id, start, goal, heading=0.0):
     from panovln_cli.bench.format import Episode, Goal
     from panovln_cli.cge import make_strategy
     from panovln_cli.erp import heading_to_quat
-    from panovln_cli.evaluation.evaluate import build_policy
     from panovln_cli.evaluation.runner import EpisodeRunner
+    from panovln_cli.policy.base import build_policy
 
     ref = sim.shortest_path(start, goal)
     ep = Episode(

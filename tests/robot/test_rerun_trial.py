@@ -129,9 +129,9 @@ def test_serve_robot_sim_rerun_writes_a_loadable_recording(tmp_path, run_cli):
     for e in ("map/walkable", "map/reference", "map/goal", "instruction"):
         assert ents[e].static, e
     # poses are on the scene's map: inside its grid
-    from panovln_cli.evaluation.evaluate import build_simulator
+    from panovln_cli.sim.base import build_simulator
 
-    sim = build_simulator(cfg, str(tmp_path / "bench" / "scenes"))
+    sim = build_simulator(cfg.sim, str(tmp_path / "bench" / "scenes"))
     sim.load_scene(ep.scene_id)
     rows, cols = sim.topdown_map().mask.shape
     sim.close()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from sim_test_scenes import make_sim, room_with_doorway, room_with_wall, two_rooms
 
-from panovln_cli.policy.actions import FORWARD, LEFT, RIGHT, STOP
+from panovln_cli.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.sim.base import AgentState
 from panovln_cli.sim.follower import (
     ShortestPathFollower,

@@ -11,10 +11,10 @@ import sys
 import numpy as np
 import pytest
 
+from panovln_cli.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.config.sections.sim import SimConfig
 from panovln_cli.erp import erp_ray_directions
 from panovln_cli.errors import MissingDependencyError, SimulatorError
-from panovln_cli.policy.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.sim import habitat_config as hc
 from panovln_cli.sim.base import AgentState, Simulator, make_simulator
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from sim_test_scenes import box, make_sim, open_room, room_parts, room_with_doorway, room_with_wall
 
+from panovln_cli.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.config.sections.sim import SimConfig
 from panovln_cli.errors import DataError, SimulatorError
-from panovln_cli.policy.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.sim.base import AgentState, Simulator, make_simulator
 from panovln_cli.sim.mesh import MeshSimulator, default_floor_y
 

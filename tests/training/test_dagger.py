@@ -2,10 +2,10 @@
 
 import numpy as np
 
+from panovln_cli.actions import FORWARD, LEFT, STOP
 from panovln_cli.bench.format import Episode, Goal
 from panovln_cli.config import load_config
 from panovln_cli.erp import heading_to_quat
-from panovln_cli.policy.actions import FORWARD, LEFT, STOP
 from panovln_cli.policy.base import PolicyInput, one_hot_plan
 from panovln_cli.training import dagger
 

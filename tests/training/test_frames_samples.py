@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from panovln_cli.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.bench.format import Episode, Goal
 from panovln_cli.config import load_config
 from panovln_cli.erp import heading_to_quat
-from panovln_cli.policy.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.sim.base import Observation
 from panovln_cli.training.dataset import TrainDataset
 from panovln_cli.training.frames import FrameCache, FrameKey, state_headings, trajectory_poses

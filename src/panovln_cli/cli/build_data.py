@@ -4,7 +4,7 @@
   ``bench/synthetic.py``): ``panovln build-data --synthetic-bench [--out DIR]`` or
   ``panovln build-data -c smoke/synthetic-bench`` (the preset sets ``bench.build_synthetic``);
 * ``routes`` — decision-centric training data (routes, instructions, sample selection; §3.3):
-  ``panovln build-data --scenes N --workers K --out DIR`` (``routes/dataset.py``), or the rewrite
+  ``panovln build-data --scenes N --workers K --out DIR`` (``datagen/dataset.py``), or the rewrite
   of an existing episode file's instructions with ``--rewrite FILE``.
 """
 
@@ -60,7 +60,7 @@ def run_synthetic_bench(loaded: Any, out: str | None) -> None:
 def _note_replaced_dataset(dest: Path, cfg: Any) -> None:
     """Say so before data of another configuration in ``dest`` is rebuilt (scene by scene)."""
     from ..console import plain
-    from ..routes.dataset import data_config_hash, replaced_config_hash
+    from ..datagen.dataset import data_config_hash, replaced_config_hash
 
     old = replaced_config_hash(dest, cfg)
     if old:
@@ -77,7 +77,7 @@ def run_routes(loaded: Any, out: str | None) -> None:
     d = cfg.data
     dest = Path(out) if out else Path("data/routes")
     if d.rewrite:
-        from ..routes.rewrite import rewrite_episodes
+        from ..datagen.rewrite import rewrite_episodes
 
         target = dest / "episodes" / "train" / "train.json.gz"
         console.print(f"[bold]rewrite[/] instructions of {escape(str(d.rewrite))} -> {escape(str(target))}")
@@ -92,7 +92,7 @@ def run_routes(loaded: Any, out: str | None) -> None:
         stdout.print(table("rewrite", ["episodes", "kept", "rejected"],
                            [[res["episodes"], res["kept"], res["rejected"]]]))
         return
-    from ..routes.dataset import build_dataset
+    from ..datagen.dataset import build_dataset
     from ..rundir import prepare_run_dir
 
     _note_replaced_dataset(dest, cfg)

@@ -19,9 +19,9 @@ from typing import Any
 
 from ..bench import load_episodes
 from ..config import LoadedConfig, config_to_yaml
-from ..errors import MissingDependencyError
 from ..io import JsonlAppender, atomic_write_json, atomic_write_text
 from ..metrics.nav import RunSummary, summarize
+from ..policy.base import build_policy
 from ..rundir import (
     EPISODES_FILE,
     META_FILE,
@@ -34,6 +34,7 @@ from ..rundir import (
     remove_rank_files,
     write_merged,
 )
+from ..sim.base import build_simulator
 from .distributed import detect_world, spawn_workers
 from .sharding import check_unique_ids, pending, shard_episodes
 
@@ -41,7 +42,6 @@ log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]
 CURRENT_CONFIG = ".config.workers.yaml"  # the config local workers load (this invocation's)
 BATCH_SCENE_CACHE = 3  # scenes a batched run keeps loaded (episodes in flight run in scene order)
-SYNTHETIC_HINT = "or evaluate on the embedded synthetic benchmark: panovln eval --bench synthetic --sim mesh"
 
 
 @dataclass
@@ -56,31 +56,6 @@ class EvalResult:
 
 # ---- building blocks ----------------------------------------------------------------------------
 
-def build_simulator(cfg: Any, scenes_dir: str | None) -> Any:
-    from ..sim.base import make_simulator
-
-    kw = {"scenes_dir": scenes_dir} if scenes_dir is not None else {}
-    try:
-        return make_simulator(cfg.sim, **kw)
-    except MissingDependencyError as exc:
-        raise MissingDependencyError(exc.package, install=f"{exc.install}; {SYNTHETIC_HINT}",
-                                     purpose=f"--sim {cfg.sim.backend}") from exc
-    except ImportError as exc:
-        from ..sim.habitat_config import INSTALL as HABITAT_INSTALL
-
-        raise MissingDependencyError(
-            "habitat-sim" if cfg.sim.backend == "habitat" else str(exc.name),
-            install=f"{HABITAT_INSTALL} (habitat-sim has no Linux wheel on PyPI); {SYNTHETIC_HINT}",
-            purpose=f"--sim {cfg.sim.backend}") from exc
-
-
-def build_policy(cfg: Any) -> Any:
-    from ..policy.base import make_policy
-
-    kw = {"checkpoint": cfg.policy.checkpoint} if cfg.policy.checkpoint else {}
-    return make_policy(cfg.policy.name, cfg, **kw)
-
-
 def build_runner(cfg: Any, scenes_dir: str | None) -> Any:
     from ..cge import make_strategy
     from ..policy.base import policy_render_height
@@ -92,7 +67,7 @@ def build_runner(cfg: Any, scenes_dir: str | None) -> Any:
     height = policy_render_height(policy, cfg.sim.erp_height)
     if height != cfg.sim.erp_height:
         cfg = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"erp_height": height})})
-    return EpisodeRunner(build_simulator(cfg, scenes_dir), policy, make_strategy(cfg.cge), cfg)
+    return EpisodeRunner(build_simulator(cfg.sim, scenes_dir), policy, make_strategy(cfg.cge), cfg)
 
 
 def finalize(run_dir: Path, episodes: Sequence[Any], *, cleanup: bool) -> RunSummary | None:

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from ..actions import STOP
 from ..cge import ExecutionStrategy, truncate_at_stop
 from ..metrics.nav import episode_metrics
-from ..policy.actions import STOP
 from ..policy.base import Policy, PolicyInput, policy_render_height
 from ..rundir import make_record
 

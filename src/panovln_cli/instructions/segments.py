@@ -13,8 +13,8 @@ from typing import Sequence
 
 import numpy as np
 
+from ..actions import LEFT, RIGHT
 from ..erp import wrap_angle
-from ..policy.actions import LEFT, RIGHT
 from ..routes.branching import BranchingPoint
 
 TURN_THRESHOLD_DEG = 45.0  # a heading change at least this large is described as a turn

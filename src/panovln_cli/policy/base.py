@@ -12,8 +12,8 @@ from typing import Any, Callable, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
+from ..actions import ACTION_IDS, ACTIONS, action_uncertainty
 from ..registry import Registry
-from .actions import ACTION_IDS, ACTIONS, action_uncertainty
 
 
 class FrameHistory(Protocol):
@@ -108,11 +108,17 @@ class Policy(Protocol):
 
 PolicyFactory = Callable[..., Policy]
 POLICIES: Registry[Policy] = Registry("policy", "policy.name", {
-    "oracle": "panovln_cli.evaluation.reference:OraclePolicy",
-    "random": "panovln_cli.evaluation.reference:RandomPolicy",
-    "forward": "panovln_cli.evaluation.reference:ForwardPolicy",
+    "oracle": "panovln_cli.policy.reference:OraclePolicy",
+    "random": "panovln_cli.policy.reference:RandomPolicy",
+    "forward": "panovln_cli.policy.reference:ForwardPolicy",
     "panovln": "panovln_cli.policy.model:PanoVLNPolicy.from_config",
 }, hint=" or --checkpoint DIR")
+
+
+def build_policy(cfg: Any) -> Policy:
+    """The policy ``cfg.policy`` names (``policy.checkpoint`` when set), for eval and the robot server."""
+    kw = {"checkpoint": cfg.policy.checkpoint} if cfg.policy.checkpoint else {}
+    return make_policy(cfg.policy.name, cfg, **kw)
 
 
 def register_policy(name: str, factory: str | PolicyFactory) -> None:

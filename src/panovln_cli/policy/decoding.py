@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .actions import ACTIONS, action_uncertainty, normalise_over_actions
+from ..actions import ACTIONS, action_uncertainty, normalise_over_actions
 
 
 @dataclass(frozen=True)

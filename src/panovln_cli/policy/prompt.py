@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .actions import FORWARD_STEP_M, TURN_ANGLE_DEG
+from ..actions import FORWARD_STEP_M, TURN_ANGLE_DEG
 
 
 def _num(x: float) -> str:

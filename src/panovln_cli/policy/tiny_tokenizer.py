@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from .actions import ACTIONS
+from ..actions import ACTIONS
 
 # Qwen's pre-tokenisation regex (transformers/models/qwen3_5/tokenization_qwen3_5.py; the same
 # split as Qwen2's tokenizer up to the \p{M} marks).

@@ -15,10 +15,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..actions import LEFT, RIGHT, TURN_ANGLE_DEG
 from ..erp import quat_to_heading
-from ..policy.actions import LEFT, RIGHT, TURN_ANGLE_DEG
-from ..sim.base import AgentState
 from ..rundir import EpisodeRecord
+from ..sim.base import AgentState
 
 log = logging.getLogger(__name__)
 

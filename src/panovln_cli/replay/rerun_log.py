@@ -44,8 +44,8 @@ from typing import Any
 
 import numpy as np
 
+from ..actions import ACTIONS
 from ..errors import MissingDependencyError
-from ..policy.actions import ACTIONS
 from . import style
 
 INSTALL_HINT = 'pip install "panovln[rerun]"'

@@ -30,9 +30,9 @@ from . import style
 
 def path_turn_angles(points: Any) -> np.ndarray:
     """Absolute direction changes (degrees) along a path in the X–Z plane — build-data's definition
-    (``routes.build.turn_angles_deg``: segments shorter than 0.5 m merged), so episode files and
+    (``routes.branching.turn_angles_deg``: segments shorter than 0.5 m merged), so episode files and
     ``stats.json`` agree."""
-    from ..routes.build import turn_angles_deg
+    from ..routes.branching import turn_angles_deg
 
     pts = [np.asarray(p, dtype=np.float64) for p in np.asarray(points, dtype=np.float64).reshape(-1, 3)]
     return np.asarray(turn_angles_deg(pts), dtype=np.float64)

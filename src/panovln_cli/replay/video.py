@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ..actions import ACTIONS
 from ..errors import MissingDependencyError
-from ..policy.actions import ACTIONS
 from ..rundir import EpisodeRecord
 
 _GLYPH = {"forward": "F", "left": "L", "right": "R", "stop": "S"}

@@ -22,8 +22,8 @@ import threading
 import time
 from typing import Any
 
+from ..actions import FORWARD_STEP_M, TURN_ANGLE_DEG
 from ..errors import MissingDependencyError, RobotError
-from ..policy.actions import FORWARD_STEP_M, TURN_ANGLE_DEG
 
 log = logging.getLogger(__name__)
 

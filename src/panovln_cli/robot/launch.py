@@ -41,7 +41,8 @@ def find_episode(cfg: Any, episode_id: str) -> tuple[Any, str | None]:
 
 def build_server_policy(cfg: Any, episode_id: str | None = None) -> tuple[Any, str]:
     """The policy to serve and its model id."""
-    from ..evaluation.evaluate import build_policy, build_simulator
+    from ..policy.base import build_policy
+    from ..sim.base import build_simulator
     from .service import default_model_id
     from .tracked_policy import SimTrackedPolicy
 
@@ -62,7 +63,7 @@ def build_server_policy(cfg: Any, episode_id: str | None = None) -> tuple[Any, s
                                   "--sim --episode ID), or serve an image-based policy (--checkpoint DIR, "
                                   "--policy forward|random)")
         episode, scenes_dir = find_episode(cfg, episode_id)
-        policy = SimTrackedPolicy(policy, build_simulator(cfg, scenes_dir), episode)
+        policy = SimTrackedPolicy(policy, build_simulator(cfg.sim, scenes_dir), episode)
         model_id = f"oracle@{episode.episode_id}"
     return policy, model_id
 
@@ -119,12 +120,12 @@ def run_sim_trial(cfg: Any, episode_id: str, out: str | Path, *, instruction: st
                   setting: str | None = None, asynchronous: bool | None = None, server_url: str | None = None,
                   token: str | None = None, success: bool | None = None, ne: float | None = None,
                   rerun: str | Path | None = None) -> TrialResult:
-    from ..evaluation.evaluate import build_simulator
+    from ..sim.base import build_simulator
     from .sim_robot import SimRobot
 
     _check_rerun(rerun)
     episode, scenes_dir = find_episode(cfg, episode_id)
-    sim = build_simulator(cfg, scenes_dir)
+    sim = build_simulator(cfg.sim, scenes_dir)
     from ..policy.inputs import current_render_size, render_height
 
     # rendered at the size the policy wants (an RGB geometry encoder's input), as evaluation renders

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from ..actions import ACTION_IDS
 from ..errors import RobotError
-from ..policy.actions import ACTION_IDS
 
 
 class SimRobot:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..policy.actions import ACTION_IDS
+from ..actions import ACTION_IDS
 from ..policy.base import Plan, PolicyInput
 
 

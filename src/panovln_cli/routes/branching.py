@@ -162,3 +162,17 @@ def branching_density(points: list[BranchingPoint], route_length_m: float) -> fl
 def path_length(points: Sequence[Sequence[float]]) -> float:
     pts = np.asarray(points, dtype=np.float64)
     return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()) if len(pts) > 1 else 0.0
+
+
+def turn_angles_deg(points: list[np.ndarray], min_seg_m: float = 0.5) -> list[float]:
+    """Direction changes along a path polyline (segments shorter than ``min_seg_m`` merged)."""
+    pts = [np.asarray(points[0], float)] if points else []
+    for p in points[1:]:
+        if np.linalg.norm((np.asarray(p) - pts[-1])[[0, 2]]) >= min_seg_m:
+            pts.append(np.asarray(p, float))
+    out = []
+    for a, b, c in zip(pts, pts[1:], pts[2:]):
+        u, v = (b - a)[[0, 2]], (c - b)[[0, 2]]
+        cos = float(np.dot(u, v) / (np.linalg.norm(u) * np.linalg.norm(v)))
+        out.append(math.degrees(math.acos(max(-1.0, min(1.0, cos)))))
+    return out

@@ -150,6 +150,29 @@ def make_simulator(sim_cfg: Any, **kwargs: Any) -> Simulator:
     return BACKENDS.factory(sim_cfg.backend)(sim_cfg, **kwargs)
 
 
+SYNTHETIC_HINT = "or evaluate on the embedded synthetic benchmark: panovln eval --bench synthetic --sim mesh"
+
+
+def build_simulator(sim_cfg: Any, scenes_dir: str | None = None) -> Simulator:
+    """:func:`make_simulator` for a command (eval, serve-robot): a backend whose package is missing is a
+    :class:`MissingDependencyError` with how to install it and the embedded fallback."""
+    from ..errors import MissingDependencyError
+
+    kw = {"scenes_dir": scenes_dir} if scenes_dir is not None else {}
+    try:
+        return make_simulator(sim_cfg, **kw)
+    except MissingDependencyError as exc:
+        raise MissingDependencyError(exc.package, install=f"{exc.install}; {SYNTHETIC_HINT}",
+                                     purpose=f"--sim {sim_cfg.backend}") from exc
+    except ImportError as exc:
+        from .habitat_config import INSTALL as HABITAT_INSTALL
+
+        raise MissingDependencyError(
+            "habitat-sim" if sim_cfg.backend == "habitat" else str(exc.name),
+            install=f"{HABITAT_INSTALL} (habitat-sim has no Linux wheel on PyPI); {SYNTHETIC_HINT}",
+            purpose=f"--sim {sim_cfg.backend}") from exc
+
+
 class SimulatorPerScenesDir:
     """One open simulator at a time, rebuilt when the scenes directory changes (callers iterate over
     episodes grouped by their scenes directory); ``with`` closes the last one."""

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..policy.actions import FORWARD, LEFT, RIGHT, STOP
+from ..actions import FORWARD, LEFT, RIGHT, STOP
 from .base import AgentState
 
 DEFAULT_GOAL_RADIUS_M = 0.25

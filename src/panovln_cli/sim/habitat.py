@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from ..actions import STOP
 from ..erp import resize
 from ..errors import DataError, MissingDependencyError, SimulatorError
-from ..policy.actions import STOP
 from . import habitat_config as hc
 from .base import AgentState, Observation, StepResult, TopDownMap, finite_point, resolve_scene_path
 

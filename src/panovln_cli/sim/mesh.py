@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from ..actions import FORWARD, LEFT, RIGHT, STOP
 from ..errors import DataError, SimulatorError
-from ..policy.actions import FORWARD, LEFT, RIGHT, STOP
 from .base import AgentState, Observation, StepResult, TopDownMap, finite_point, resolve_scene_path
 from .navgrid import GridSpec, NavGrid
 from .render import RayCaster, Renderer

@@ -25,8 +25,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..actions import ACTIONS, STOP, pad_with_stop
 from ..io import atomic_write_json, read_json
-from ..policy.actions import ACTIONS, STOP, pad_with_stop
 from ..policy.base import Plan, PolicyInput, one_hot_plan
 from ..sampling import select_states_from_config, stable_seed
 from .distributed import DistInfo, barrier
@@ -178,7 +178,6 @@ def run_dagger(cfg: Any, out: Path, dist: DistInfo, *, episodes: list[Any], samp
                policy: Any, net: Any, resume: bool = False, progress: Callable | None = None,
                announce: Callable[[str], None] | None = None):
     from .api import load_policy_weights, prepare_data, train_once
-
     from .samples import subset_episodes
 
     pool = [e for e in episodes if e.gt_actions and "@" not in str(e.episode_id)]  # not recovery roll-outs

@@ -24,9 +24,9 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
+from ..actions import LEFT, RIGHT, TURN_ANGLE_DEG
 from ..errors import DataError
 from ..io import atomic_write_bytes
-from ..policy.actions import LEFT, RIGHT, TURN_ANGLE_DEG
 
 log = logging.getLogger(__name__)
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")

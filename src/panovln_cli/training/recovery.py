@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..policy.actions import FORWARD, LEFT, RIGHT, STOP
+from ..actions import FORWARD, LEFT, RIGHT, STOP
 from ..sampling import stable_seed
 from .dagger import label_rollout
 from .samples import SCENES_DIR_KEY, TrainSample

@@ -12,8 +12,8 @@ import logging
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable
 
+from ..actions import ACTIONS
 from ..errors import ConfigError, DataError
-from ..policy.actions import ACTIONS
 from ..sampling import expert_target, normalise_actions, select_states_from_config
 from .frames import FrameKey, trajectory_fingerprint
 

@@ -1,6 +1,6 @@
 """``bench``: which benchmark episodes to use and how to build the synthetic one.
 
-The synthetic benchmark (``panovln build-data --synthetic-bench``, ``synthetic.py``) has houses
+The synthetic benchmark (``panovln build-data --synthetic-bench``, ``bench/synthetic.py``) has houses
 ``0 .. houses_train-1`` for the ``train`` and ``val_seen`` splits and ``houses_val_unseen`` held-out
 houses for ``val_unseen``; R2R-style episodes with a start-to-goal geodesic distance in
 ``[min_geodesic_m, max_geodesic_m]``. The defaults build in well under two minutes on 2 cores.

@@ -7,8 +7,8 @@ import pytest
 
 from panovln_cli.bench.format import read_episodes
 from panovln_cli.config import load_config
-from panovln_cli.routes.build import turn_angles_deg
-from panovln_cli.routes.dataset import build_dataset, turn_histogram
+from panovln_cli.datagen.dataset import build_dataset, turn_histogram
+from panovln_cli.routes.branching import turn_angles_deg
 
 OVR = ["data.scenes=1", "data.routes_per_scene=3", "data.baseline_routes_per_scene=4", "data.seed=0"]
 
@@ -74,7 +74,7 @@ def test_turn_angles_and_histogram():
 
 
 def test_rewrite_mode_regenerates_and_verifies(built, tmp_path):
-    from panovln_cli.routes.rewrite import rewrite_episodes
+    from panovln_cli.datagen.rewrite import rewrite_episodes
 
     cfg, out, report = built
     res = rewrite_episodes(cfg, out / "episodes/train/train.json.gz", out / "scenes", tmp_path / "rw.json.gz")
@@ -105,11 +105,11 @@ class _BadRefine:
 def test_refined_text_failing_verification_is_discarded_and_counted(built, monkeypatch, tmp_path):
     """Issue 16 item 14: build-data and rewrite keep only texts that passed the three checks after
     the refinement; the rest are counted as ``refined_instruction`` rejections."""
-    import panovln_cli.routes.build as build_mod
-    import panovln_cli.routes.rewrite as rewrite_mod
+    import panovln_cli.datagen.build as build_mod
+    import panovln_cli.datagen.rewrite as rewrite_mod
+    from panovln_cli.datagen.rewrite import rewrite_episodes
     from panovln_cli.instructions.semantics import Semantics
     from panovln_cli.instructions.verify import ProgrammaticVerifier
-    from panovln_cli.routes.rewrite import rewrite_episodes
     from panovln_cli.sim.base import make_simulator
 
     cfg, out, report = built

@@ -2,12 +2,11 @@
 
 :func:`build_scene` is deterministic for (seed, scene) and returns plain JSON-able results, so
 many scenes can run in parallel worker processes and be resumed scene by scene
-(``routes/dataset.py``).
+(``datagen/dataset.py``).
 """
 
 from __future__ import annotations
 
-import math
 import zlib
 from collections import Counter
 from dataclasses import dataclass, field
@@ -23,12 +22,12 @@ from ..instructions.segments import RouteTrace, split_route
 from ..instructions.semantics import Semantics
 from ..instructions.template import TemplateGenerator
 from ..instructions.verify import ProgrammaticVerifier
+from ..routes.areas import agreement_with_rooms, segment_areas
+from ..routes.branching import GridFrame, branching_density, path_length, turn_angles_deg
+from ..routes.expert import expert_actions
+from ..routes.sampler import Route, annotate_branching, branching_places, decision_route, random_route
+from ..routes.verify import branching_visible, is_near_duplicate, rendering_quality, replay_reaches_goal
 from ..sampling import select_states_from_config
-from .areas import agreement_with_rooms, segment_areas
-from .branching import GridFrame, branching_density, path_length
-from .expert import expert_actions
-from .sampler import Route, annotate_branching, branching_places, decision_route, random_route
-from .verify import branching_visible, is_near_duplicate, rendering_quality, replay_reaches_goal
 
 SUCCESS_RADIUS_M = 3.0
 
@@ -43,20 +42,6 @@ class SceneResult:
 
 def scene_seed(seed: int, scene_id: str) -> list[int]:
     return [seed & 0xFFFFFFFF, zlib.crc32(scene_id.encode())]
-
-
-def turn_angles_deg(points: list[np.ndarray], min_seg_m: float = 0.5) -> list[float]:
-    """Direction changes along a path polyline (segments shorter than ``min_seg_m`` merged)."""
-    pts = [np.asarray(points[0], float)] if points else []
-    for p in points[1:]:
-        if np.linalg.norm((np.asarray(p) - pts[-1])[[0, 2]]) >= min_seg_m:
-            pts.append(np.asarray(p, float))
-    out = []
-    for a, b, c in zip(pts, pts[1:], pts[2:]):
-        u, v = (b - a)[[0, 2]], (c - b)[[0, 2]]
-        cos = float(np.dot(u, v) / (np.linalg.norm(u) * np.linalg.norm(v)))
-        out.append(math.degrees(math.acos(max(-1.0, min(1.0, cos)))))
-    return out
 
 
 def room_grid(semantics: Semantics, mask: np.ndarray, frame: GridFrame) -> np.ndarray:

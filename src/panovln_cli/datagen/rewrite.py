@@ -20,12 +20,12 @@ from ..instructions.context import RouteContext
 from ..instructions.pipeline import build_instruction
 from ..instructions.segments import RouteTrace, split_route
 from ..instructions.semantics import Semantics
-from .areas import segment_areas
-from .branching import GridFrame
+from ..routes.areas import segment_areas
+from ..routes.branching import GridFrame
+from ..routes.expert import expert_actions
+from ..routes.sampler import Route, annotate_branching
+from ..routes.verify import replay_reaches_goal
 from .build import _generator, instruction_rejection
-from .expert import expert_actions
-from .sampler import Route, annotate_branching
-from .verify import replay_reaches_goal
 
 
 def rewrite_episodes(cfg: Any, episodes_path: str | Path, scenes_dir: str | Path, out_path: str | Path, *,

@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 
-from panovln_cli.policy import actions as A
+from panovln_cli import actions as A
 
 
 def test_ids_are_vln_ce():

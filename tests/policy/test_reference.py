@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from eval_fakes import PlaneSim, make_episode
 
+from evaluation.eval_fakes import PlaneSim, make_episode
 from panovln_cli.config import load_config
-from panovln_cli.evaluation.reference import RANDOM_ACTION_PROBS, ForwardPolicy, OraclePolicy, RandomPolicy
 from panovln_cli.policy.base import ListHistory, Policy, PolicyInput, make_policy
+from panovln_cli.policy.reference import RANDOM_ACTION_PROBS, ForwardPolicy, OraclePolicy, RandomPolicy
 
 
 @pytest.fixture

@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from ..policy.actions import ACTIONS, FORWARD, STOP
-from ..policy.base import Plan, PolicyInput, one_hot_plan
+from ..actions import ACTIONS, FORWARD, STOP
+from .base import Plan, PolicyInput, one_hot_plan
 
 RANDOM_ACTION_PROBS = (0.02, 0.68, 0.15, 0.15)  # stop, forward, left, right
 
