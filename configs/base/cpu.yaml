@@ -2,6 +2,8 @@ extends: base/default
 description: CPU scale - tiny same-architecture models, small ERPs, synthetic benchmark, no download
 sim:
   erp_height: 240
+eval:
+  workers: 2  # both cores of a 2-core machine: the main job's 60 episodes in 4 min 20 s instead of 6 min 51 s (issue 15)
 policy:
   tiny: true
   dtype: float32

@@ -7,17 +7,14 @@ from pathlib import Path
 
 import pytest
 
-from evaluation.eval_fakes import PlaneSim, episodes
+from evaluation.eval_fakes import PlaneSim, episodes, patch_evaluation
 from panovln_cli.cli import main
-from panovln_cli.evaluation import evaluate as ev
 from panovln_cli.metrics.nav import SUMMARY_KEYS
 
 
 @pytest.fixture
 def runs(monkeypatch, tmp_path):
-    eps = episodes(6)
-    monkeypatch.setattr(ev, "load_episodes", lambda cfg, progress=None, build=True: (eps, None))
-    monkeypatch.setattr(ev, "build_simulator", lambda cfg, scenes_dir: PlaneSim())
+    patch_evaluation(monkeypatch, episodes(6), PlaneSim)
     a, b = str(tmp_path / "oracle"), str(tmp_path / "random")
     assert main(["eval", "--policy", "oracle", "--out", a]) == 0
     assert main(["eval", "--policy", "random", "--fixed", "6", "--out", b]) == 0

@@ -115,4 +115,6 @@ def patch_evaluation(monkeypatch, eps, sim_factory=PlaneSim):
     monkeypatch.setattr(ev, "load_episodes",
                         lambda cfg, progress=None, build=True: (eps[: cfg.bench.episodes or None], None))
     monkeypatch.setattr(ev, "build_simulator", lambda sim_cfg, scenes_dir: sim_factory())
+    # worker processes cannot see these in-process fakes: run in this process whatever eval.workers says
+    monkeypatch.setattr(ev, "local_workers", lambda cfg, world: 1)
     return eps

@@ -153,7 +153,7 @@ def evaluate(loaded: LoadedConfig, out: str | Path, *, progress: Progress | None
         progress(len(seen), total, running_info(seen))
 
     try:
-        workers = int(cfg.eval.workers) if world == 1 else 1
+        workers = local_workers(cfg, world)
         if world > 1:  # one rank of torchrun / SLURM
             mine = pending(shard_episodes(episodes, rank, world), done_records)
             _run_local(cfg, scenes_dir, mine, rank_file(run_dir, rank), lambda r: tick([r]))
@@ -175,6 +175,11 @@ def evaluate(loaded: LoadedConfig, out: str | Path, *, progress: Progress | None
         if tracker is not None:
             tracker.finish()
     return EvalResult(run_dir, summary, len(seen), total, rank, world)
+
+
+def local_workers(cfg: Any, world: int) -> int:
+    """Local worker processes of this invocation: ``eval.workers``, or 1 inside a torchrun/SLURM rank."""
+    return int(cfg.eval.workers) if world == 1 else 1
 
 
 def worker_config(cfg: Any, workers: int) -> Any:
