@@ -12,10 +12,10 @@ from __future__ import annotations
 import importlib
 
 import pytest
-from test_presets_tables import dry_run
 
 from panovln_cli.config import load_config
 from panovln_cli.config.loader import ConfigError, presets_root, resolve_preset_path
+from test_presets_tables import dry_run
 
 CGE = "tables/cge-ablation/base"
 HORIZON = "tables/horizon-ablation/base"

@@ -220,7 +220,9 @@ def test_geometry_presets_differ_only_in_the_encoder():
 
 
 def test_same_model_same_checkpoint_across_tables():
-    ck = lambda n: cfg(n).policy.checkpoint
+    def ck(n):
+        return cfg(n).policy.checkpoint
+
     for b in ("r2r", "rxr"):
         full = ck(f"tables/main/{b}-panovln")
         assert (

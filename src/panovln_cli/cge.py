@@ -8,8 +8,9 @@ Execution of the chosen prefix additionally stops at (and including) a predicted
 from __future__ import annotations
 
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 

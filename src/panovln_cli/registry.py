@@ -6,7 +6,8 @@ Simulator backends and policies register this way, so naming them costs no impor
 from __future__ import annotations
 
 import importlib
-from typing import Any, Callable, Generic, TypeVar
+from collections.abc import Callable
+from typing import Any, Generic, TypeVar
 
 from .errors import ConfigError
 

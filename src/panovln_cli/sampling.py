@@ -20,7 +20,8 @@ Everything here is pure Python over lists of ints; build-data and training share
 from __future__ import annotations
 
 import hashlib
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 

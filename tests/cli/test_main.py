@@ -90,9 +90,8 @@ def test_installed_console_script():
 
 
 def test_third_party_progress_bars_and_warnings_are_quiet_without_debug(monkeypatch):
-    import warnings
-
     import importlib
+    import warnings
 
     main_mod = importlib.import_module("panovln_cli.cli.main")
 

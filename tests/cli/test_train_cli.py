@@ -106,7 +106,7 @@ def test_tiny_pipeline_and_torchrun_two_ranks(run_cli, tmp_path, capsys):
     assert 0 < prior["nll"] < math.log(4) and prior["context"] == 8  # below a uniform guess
     said = captured.out + captured.err
     assert f"{prior['nll']:.3f}" in said and "ignores its inputs" in said
-    recs = [json.loads(l) for l in (out / "metrics.jsonl").read_text().splitlines()]
+    recs = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
     assert [r["step"] for r in recs if r["event"] == "step"] == [1, 2]
     assert (out / "final" / "panovln_policy.json").is_file()
     # torchrun, 2 CPU processes (gloo): both ranks train the same 2 steps
@@ -116,7 +116,7 @@ def test_tiny_pipeline_and_torchrun_two_ranks(run_cli, tmp_path, capsys):
            "--max-steps", "2", *bench, "--set", f"train.frame_cache_dir={out / 'frames'}"]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    recs = [json.loads(l) for l in (out2 / "metrics.jsonl").read_text().splitlines()]
+    recs = [json.loads(line) for line in (out2 / "metrics.jsonl").read_text().splitlines()]
     assert recs[0]["world_size"] == 2 and recs[0]["effective_batch"] == 2 * 2
     assert (out2 / "final" / "model.safetensors").is_file()
 
@@ -139,7 +139,7 @@ def test_dagger_round_end_to_end(run_cli, tmp_path, capsys):
         assert 1 <= len(r["record"]["actions"]) <= 24
         assert len(r["record"]["positions"]) == len(r["record"]["rotations"])
     # the retraining phase ran on the aggregate and wrote its own final policy
-    recs = [json.loads(l) for l in (out / "dagger-r1" / "metrics.jsonl").read_text().splitlines()]
+    recs = [json.loads(line) for line in (out / "dagger-r1" / "metrics.jsonl").read_text().splitlines()]
     start = next(r for r in recs if r["event"] == "start")
     base = json.loads((out / "samples.json").read_text())["samples"]
     assert start["samples"] == base + len(roll["samples"])

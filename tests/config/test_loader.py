@@ -31,7 +31,9 @@ def test_defaults_are_paper_values():
 
 def test_config_is_frozen():
     cfg = load_config(None).config
-    with pytest.raises(Exception):
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError):
         cfg.cge.budget = 2.0  # type: ignore[misc]
 
 

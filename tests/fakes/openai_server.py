@@ -9,7 +9,7 @@ tests can check what the client sent and exercise retries (the first ``fail_firs
 import socket
 import threading
 import time
-from typing import Callable
+from collections.abc import Callable
 
 FAKE_MODEL = "fake/qwen3.8-27b"
 

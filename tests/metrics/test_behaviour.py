@@ -14,7 +14,7 @@ def _rec(success, stop, ne, os_, spl=0.0, coll=0, steps=10, calls=2):
 def test_bootstrap_interval_brackets_the_mean_and_is_seeded():
     x = np.r_[np.ones(30), np.zeros(30)]
     lo, hi = bootstrap_interval(x)
-    assert lo < 0.5 < hi and 0.3 < lo and hi < 0.7
+    assert lo < 0.5 < hi and lo > 0.3 and hi < 0.7
     assert bootstrap_interval(x) == (lo, hi)  # seeded
     assert bootstrap_interval(np.ones(10)) == (1.0, 1.0)
     assert np.isnan(bootstrap_interval([])[0])
@@ -26,7 +26,7 @@ def test_stop_precision_recall_and_collisions():
             _rec(False, False, 7.0, False, coll=40, steps=500, calls=125),  # never stopped
             _rec(False, True, 6.0, False, coll=0)]
     b = behaviour_summary(recs)
-    assert b.episodes == 4 and b.SR == 25.0 and b.SPL == pytest.approx(20.0)
+    assert b.episodes == 4 and b.SR == 25.0 and pytest.approx(20.0) == b.SPL
     assert b.stop_rate == 75.0 and b.stop_precision == pytest.approx(100 / 3)
     assert b.stop_recall == 50.0  # 1 success of 2 episodes that came within 3 m
     assert b.median_collisions == 3.0 and b.steps == pytest.approx(132.5)

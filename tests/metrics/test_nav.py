@@ -75,8 +75,8 @@ def test_inf_distance_counted_invalid_not_nan():
     good = episode_metrics(pos, [2.0, 1.0, 0.0], pos, True)
     s = summarize([bad, good], "run")
     assert s.episodes == 2 and s.invalid == 1
-    assert s.NE == pytest.approx(0.0)  # mean over the finite values only
-    assert s.SR == pytest.approx(50.0) and s.OS == pytest.approx(50.0)
+    assert pytest.approx(0.0) == s.NE  # mean over the finite values only
+    assert pytest.approx(50.0) == s.SR and pytest.approx(50.0) == s.OS
     assert all(v is None or math.isfinite(v) for k, v in s.to_json().items() if k != "run")
 
 

@@ -216,7 +216,7 @@ def make_trial(path: Path, *, calls=5, setting="Hallway", yup=True, frames=False
         t += 0.4 + 0.1 * k
         ev.append({"t": round(t, 3), "event": "response", "call": k, "latency_s": 0.3, "executed": 6})
         ev.append({"t": round(t, 3), "event": "motion_start"})
-        for j in range(5):
+        for _ in range(5):
             t += 0.5
             x += 0.25
             yaw += 0.05

@@ -3,8 +3,8 @@ from replay_fakes import FakeSim, assert_not_blank, make_record, make_run, read_
 
 from panovln_cli.errors import DataError
 from panovln_cli.replay.episode import choose_markers, replay_episode
-from panovln_cli.rundir import parse_record
 from panovln_cli.replay.video import count_frames
+from panovln_cli.rundir import parse_record
 
 
 def test_choose_markers_spreads_over_calls():

@@ -1,7 +1,7 @@
 from replay_fakes import FakeSim, assert_not_blank, colour_near, is_blue, make_record, read_png
 
-from panovln_cli.rundir import parse_record
 from panovln_cli.replay.strip import metrics_line, render_case, render_strip
+from panovln_cli.rundir import parse_record
 
 
 def _panos(n=4):

@@ -2,8 +2,8 @@ import numpy as np
 from replay_fakes import FakeSim, assert_not_blank, colour_near, is_blue, is_green, make_record, read_png
 
 from panovln_cli.replay import style
-from panovln_cli.rundir import parse_record
 from panovln_cli.replay.topdown import MapRaster, choose_view, render_topdown
+from panovln_cli.rundir import parse_record
 
 
 def _setup():

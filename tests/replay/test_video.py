@@ -2,9 +2,9 @@ import numpy as np
 from replay_fakes import FakeSim, is_blue, make_record
 
 from panovln_cli.replay.poses import record_states
-from panovln_cli.rundir import parse_record
 from panovln_cli.replay.topdown import MapRaster
 from panovln_cli.replay.video import annotate_band, count_frames, frame_size, write_episode_video
+from panovln_cli.rundir import parse_record
 
 
 def _last_frame(path):

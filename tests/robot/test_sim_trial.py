@@ -51,7 +51,7 @@ def _free_port() -> int:
 def server(bench, tmp_path_factory):
     args, episode = bench
     port = _free_port()
-    log = open(tmp_path_factory.mktemp("srv") / "server.log", "w+")
+    log = open(tmp_path_factory.mktemp("srv") / "server.log", "w+")  # noqa: SIM115 - the server process writes it
     cmd = [sys.executable, "-m", "panovln_cli", "serve-robot", "--server", "--policy", "oracle", "--episode",
            str(episode.episode_id), "--port", str(port), *args]
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env={**os.environ, "NO_COLOR": "1"})

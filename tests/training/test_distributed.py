@@ -22,7 +22,7 @@ def test_torchrun_two_ranks_agree(tmp_path):
     assert r0["world"] == r1["world"] == 2 and r0["steps"] == r1["steps"] == 2
     assert r0["params"] == r1["params"]
     assert r0["losses"] == r1["losses"]  # logged losses are all-reduced means
-    recs = [json.loads(l) for l in (tmp_path / "metrics.jsonl").read_text().splitlines()]
+    recs = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
     start = recs[0]
     assert start["world_size"] == 2 and start["effective_batch"] == 16 and start["grad_accum"] == 2
 

@@ -3,8 +3,12 @@ import math
 import pytest
 import torch
 
-from panovln_cli.training.loss import (IGNORE_INDEX, action_sequence_loss, positions_from_word_starts,
-                                       positions_single_token)
+from panovln_cli.training.loss import (
+    IGNORE_INDEX,
+    action_sequence_loss,
+    positions_from_word_starts,
+    positions_single_token,
+)
 
 X = IGNORE_INDEX
 

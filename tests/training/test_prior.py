@@ -31,7 +31,7 @@ def test_more_context_never_costs_more():
     targets = [["forward", "left", "forward", "right", "forward", "left"],
                ["forward", "left", "forward", "left", "forward", "left"],
                ["left", "left", "forward", "right", "forward", "stop"]]
-    nlls = [input_free_prior(targets, context=k)["nll"] for k in range(0, 6)]
+    nlls = [input_free_prior(targets, context=k)["nll"] for k in range(6)]
     assert all(b <= a + 1e-12 for a, b in zip(nlls, nlls[1:]))
     assert input_free_prior([])["nll"] != input_free_prior([])["nll"]  # nan for no targets
     with pytest.raises(ValueError):

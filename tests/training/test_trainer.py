@@ -3,20 +3,27 @@ import json
 import pytest
 import torch
 
-from panovln_cli.config.sections.train import (EFFECTIVE_BATCH, LANGUAGE_LR, MAX_GRAD_NORM, TRAIN_SEED,
-                                               VISION_LR, WARMUP_RATIO, WEIGHT_DECAY, TrainConfig)
+from panovln_cli.config.sections.train import (
+    EFFECTIVE_BATCH,
+    LANGUAGE_LR,
+    MAX_GRAD_NORM,
+    TRAIN_SEED,
+    VISION_LR,
+    WARMUP_RATIO,
+    WEIGHT_DECAY,
+    TrainConfig,
+)
 from panovln_cli.training import checkpoint as ckpt
 from panovln_cli.training.distributed import shard_indices
 from panovln_cli.training.optim import group_of, lr_factor, make_optimizer, param_groups, warmup_steps
 from panovln_cli.training.trainer import Trainer, plan_batches
-
 from training.training_toy import ToyData, ToyVLM, collate, loss_fn
 
 
 def cpu_cfg(**kw):
-    base = dict(precision="fp32", gradient_checkpointing=False, fused=False, per_device_batch=4, grad_accum=2,
-                expected_world_size=1, effective_batch=8, num_workers=0, save_every=3, log_every=1,
-                vision_lr=1e-2, merger_lr=3e-2, projector_lr=3e-2, language_lr=3e-2, max_steps=None, epochs=1.0)
+    base = {"precision": "fp32", "gradient_checkpointing": False, "fused": False, "per_device_batch": 4, "grad_accum": 2,
+                "expected_world_size": 1, "effective_batch": 8, "num_workers": 0, "save_every": 3, "log_every": 1,
+                "vision_lr": 1e-2, "merger_lr": 3e-2, "projector_lr": 3e-2, "language_lr": 3e-2, "max_steps": None, "epochs": 1.0}
     base.update(kw)
     return TrainConfig(**base)
 
@@ -94,7 +101,7 @@ def test_loss_decreases_and_checkpoints(tmp_path):
     assert last < 0.6 * first
     assert ckpt.latest_checkpoint(tmp_path).name == "step-000048"
     assert (tmp_path / "final" / "model.safetensors").is_file()
-    recs = [json.loads(l) for l in (tmp_path / "metrics.jsonl").read_text().splitlines()]
+    recs = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
     assert recs[0]["event"] == "start" and recs[0]["effective_batch"] == 8 and recs[-1]["event"] == "end"
     # geometry encoder stayed frozen
     fresh = ToyVLM.__new__(ToyVLM)

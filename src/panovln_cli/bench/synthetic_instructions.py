@@ -223,9 +223,8 @@ def describe_path(sidecar: dict, locations: Sequence[Sequence[float]], corners: 
                                            f"walk into {_room(tb)}", f"go through the doorway to {_room(tb)}")))
             else:
                 clauses.append(_pick(rng, (f"enter {_room(tb)}", f"walk into {_room(tb)}")))
-    if not ev["room_ids"] or len(ev["room_ids"]) == 1:
-        if ev["goal_room"]:
-            clauses.append(_pick(rng, (f"walk across {_room(ev['goal_room'])}", f"cross {_room(ev['goal_room'])}")))
+    if (not ev["room_ids"] or len(ev["room_ids"]) == 1) and ev["goal_room"]:
+        clauses.append(_pick(rng, (f"walk across {_room(ev['goal_room'])}", f"cross {_room(ev['goal_room'])}")))
     goal_obj, room_obj, goal_room = ev["goal_object"], ev["goal_room_object"], ev["goal_room"]
     if goal_obj is not None:
         ph = object_phrase(goal_obj)

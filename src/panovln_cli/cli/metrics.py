@@ -102,8 +102,8 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, config, overrides, ou
 
 def _print_behaviour(paths, success_distance: float) -> None:
     from ..console import stdout, table
-    from ..rundir import read_records
     from ..metrics.behaviour import behaviour_summary
+    from ..rundir import read_records
 
     cols = ["run", "episodes", "SR [95% CI]", "SPL [95% CI]", "stop %", "stop prec %", "stop rec %",
             "median coll.", "steps", "exec/call"]

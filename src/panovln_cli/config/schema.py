@@ -4,8 +4,18 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from .sections import (BenchConfig, CgeConfig, DataConfig, EvalConfig, GeometryPretrainConfig, PolicyConfig,
-                       ReplayConfig, RobotConfig, SimConfig, TrainConfig)
+from .sections import (
+    BenchConfig,
+    CgeConfig,
+    DataConfig,
+    EvalConfig,
+    GeometryPretrainConfig,
+    PolicyConfig,
+    ReplayConfig,
+    RobotConfig,
+    SimConfig,
+    TrainConfig,
+)
 from .sections._base import Section
 
 SECTIONS = ("sim", "bench", "policy", "cge", "train", "data", "eval", "robot", "replay", "geometry_pretrain")

@@ -47,7 +47,7 @@ def scene_seed(seed: int, scene_id: str) -> list[int]:
 def room_grid(semantics: Semantics, mask: np.ndarray, frame: GridFrame) -> np.ndarray:
     truth = np.zeros(mask.shape, np.int32)
     rr, cc = np.nonzero(mask)
-    for k, (r, c) in enumerate(zip(rr, cc)):
+    for r, c in zip(rr, cc):
         p = frame.to_world((r, c))
         for i, room in enumerate(semantics.rooms):
             if room.contains(p[0], p[2]):

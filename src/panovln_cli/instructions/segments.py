@@ -8,8 +8,8 @@ the nearest location index) and the arrival (the last ``arrival_steps`` steps be
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -37,7 +37,7 @@ class RouteTrace:
 
     @staticmethod
     def from_actions(locations: Sequence[Sequence[float]], start_heading: float, actions: Sequence[int],
-                     turn_deg: float = 15.0) -> "RouteTrace":
+                     turn_deg: float = 15.0) -> RouteTrace:
         h = [start_heading]
         for a in actions:
             d = math.radians(turn_deg) if a == LEFT else -math.radians(turn_deg) if a == RIGHT else 0.0

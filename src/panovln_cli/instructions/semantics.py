@@ -9,9 +9,10 @@ room" otherwise).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -46,7 +47,7 @@ class Semantics:
     landmarks: list[Landmark] = field(default_factory=list)
 
     @staticmethod
-    def from_sidecar(path_or_data: str | Path | dict[str, Any]) -> "Semantics":
+    def from_sidecar(path_or_data: str | Path | dict[str, Any]) -> Semantics:
         data = path_or_data if isinstance(path_or_data, dict) else read_json(path_or_data)
         rooms = [Room(str(r.get("id")), str(r.get("type", "room")), np.asarray(r["polygon"], dtype=np.float64))
                  for r in data.get("rooms", [])]
@@ -56,7 +57,7 @@ class Semantics:
         return Semantics(rooms, lms)
 
     @staticmethod
-    def for_scene(scene_path: str | Path) -> "Semantics":
+    def for_scene(scene_path: str | Path) -> Semantics:
         """Sidecar ``<scene>.json`` next to the mesh when present, else empty semantics."""
         p = Path(scene_path)
         side = p.with_suffix(".json")

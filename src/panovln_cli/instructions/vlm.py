@@ -14,9 +14,10 @@ import os
 import re
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import yaml
@@ -85,7 +86,7 @@ class ChatClient:
         self.calls = 0
 
     @classmethod
-    def from_config(cls, vlm_cfg: Any, **kw: Any) -> "ChatClient":
+    def from_config(cls, vlm_cfg: Any, **kw: Any) -> ChatClient:
         key = os.environ.get(vlm_cfg.api_key_env) if vlm_cfg.api_key_env else None
         return cls(vlm_cfg.base_url, vlm_cfg.model, api_key=key, timeout_s=vlm_cfg.timeout_s,
                    max_retries=vlm_cfg.max_retries, requests_per_minute=vlm_cfg.requests_per_minute, **kw)
@@ -203,7 +204,7 @@ def parse_verdict(text: str) -> tuple[bool, str]:
         except (json.JSONDecodeError, AttributeError):
             pass
     t = text.strip().lower()
-    if t.startswith("yes") or t.startswith("pass"):
+    if t.startswith(("yes", "pass")):
         return True, text
     return False, f"unparseable verdict: {text[:120]}"
 

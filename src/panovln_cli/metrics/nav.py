@@ -96,10 +96,10 @@ def dtw_fast(a: Sequence[Sequence[float]], b: Sequence[Sequence[float]], radius:
     """fastdtw (approximate; what VLN-CE's nDTW uses), for parity with published numbers."""
     try:
         from fastdtw import fastdtw
-    except ImportError:  # pragma: no cover - fastdtw is a core dependency
+    except ImportError as e:  # pragma: no cover - fastdtw is a core dependency
         from ..errors import MissingDependencyError
 
-        raise MissingDependencyError("fastdtw", install="pip install fastdtw", purpose="--dtw fastdtw")
+        raise MissingDependencyError("fastdtw", install="pip install fastdtw", purpose="--dtw fastdtw") from e
     x, y = _points(a), _points(b)
     if len(x) == 0 or len(y) == 0:
         raise ValueError("DTW needs two non-empty series")

@@ -146,7 +146,8 @@ def _latex_escape(s: str) -> str:
 
 def render_latex(grid: Grid, *, caption: str | None = None) -> str:
     n = len(grid.columns)
-    arrow = lambda c: r"$\downarrow$" if _bare(c) in LOWER_IS_BETTER else r"$\uparrow$"
+    def arrow(c):
+        return r"$\downarrow$" if _bare(c) in LOWER_IS_BETTER else r"$\uparrow$"
     lines = [rf"\begin{{tabular}}{{@{{}}l*{{{n}}}{{c}}@{{}}}}", r"\toprule"]
     if grid.groups and any(t for t, _ in grid.groups):
         head = [rf"\multirow{{2}}{{*}}{{{_latex_escape(grid.label_header.capitalize())}}}"]
@@ -250,7 +251,8 @@ def render_md_raw(grid: Grid) -> str:
 
 
 def render_latex_raw(grid: Grid) -> str:
-    arrow = lambda c: r"$\downarrow$" if c in LOWER_IS_BETTER else (r"$\uparrow$" if c in ("Speed", "SR") else "")
+    def arrow(c):
+        return r"$\downarrow$" if c in LOWER_IS_BETTER else (r"$\uparrow$" if c in ("Speed", "SR") else "")
     lines = [rf"\begin{{tabular}}{{@{{}}l*{{{len(grid.columns)}}}{{c}}@{{}}}}", r"\toprule",
              " & ".join([grid.label_header.capitalize()] + [c + arrow(c) for c in grid.columns]) + r" \\",
              r"\midrule"]

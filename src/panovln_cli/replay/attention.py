@@ -329,9 +329,9 @@ def _read_erp(path: str | Path) -> np.ndarray:
 def _from_run(
     run: str, episode: str | None, step: int | None, scenes_dir: str | None
 ) -> tuple[np.ndarray, str, str]:
+    from ..rundir import RunDir
     from .episode import open_simulator
     from .poses import record_states
-    from ..rundir import RunDir
 
     if episode is None:
         raise ConfigError("--attention with a RUN needs --episode (and optionally --step)", where="--episode")

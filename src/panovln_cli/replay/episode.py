@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import DataError, PanovlnError
+from ..rundir import EpisodeRecord, RunDir
 from ..sim.base import Simulator
 from .poses import record_states
-from ..rundir import EpisodeRecord, RunDir
 
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]

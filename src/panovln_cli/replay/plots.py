@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import DataError
-from . import style
 from ..rundir import RunDir
+from . import style
 
 PLOTS = ("uncertainty", "horizon", "data-scale", "turns")
 OBS_COLORS = {"erp": style.ERP_COLOR, "perspective": style.PERSPECTIVE_COLOR}

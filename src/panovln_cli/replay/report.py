@@ -22,9 +22,9 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, DataError, PanovlnError
+from ..rundir import EpisodeRecord, RunDir
 from . import report_html
 from .episode import _run_replay_cfg, _safe_name, open_simulator, replay_episode
-from ..rundir import EpisodeRecord, RunDir
 
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]

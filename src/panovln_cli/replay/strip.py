@@ -52,7 +52,7 @@ def _badge(ax: Any, num: int) -> None:
         fontsize=10,
         fontweight="bold",
         color="black",
-        bbox=dict(boxstyle="circle,pad=0.25", facecolor="white", edgecolor="black", linewidth=1.2),
+        bbox={"boxstyle": "circle,pad=0.25", "facecolor": "white", "edgecolor": "black", "linewidth": 1.2},
     )
 
 

@@ -25,7 +25,7 @@ FONT_SIZE = 10
 
 
 def hexcolor(rgb: tuple[int, int, int]) -> str:
-    return "#%02x%02x%02x" % tuple(int(c) for c in rgb)
+    return "#" + "".join(f"{int(c):02x}" for c in rgb)
 
 
 def mpl_rgb(rgb: tuple[int, int, int]) -> tuple[float, float, float]:

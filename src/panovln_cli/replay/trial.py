@@ -78,7 +78,7 @@ def _draw_timeline(ax: Any, tl: TrialTimeline) -> int:
     rows = {"policy wait": 2, "motion": 1, "stationary": 0}
     waits = [(tq, (tr if tr is not None else tl.t1) - tq) for _, tq, tr, _, _ in tl.calls]
     ax.broken_barh(waits, (2 - 0.35, 0.7), facecolors=WAIT_COLOR)
-    for k, tq, tr, _, ex in tl.calls:
+    for k, tq, _tr, _, ex in tl.calls:
         label = f"{k}" if ex is None else f"{k}:{ex}"
         ax.text(tq, 2.42, label, fontsize=7, ha="left", va="bottom", color="#6b3a0a")
     ax.broken_barh([(a, b - a) for a, b in tl.motions], (1 - 0.35, 0.7), facecolors=MOTION_COLOR)

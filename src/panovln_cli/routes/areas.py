@@ -185,7 +185,7 @@ def find_portals(labels: np.ndarray, clearance: np.ndarray, cell_m: float) -> li
     """Connected boundary segments between every pair of adjacent areas."""
     portals: list[Portal] = []
     pairs: dict[tuple[int, int], np.ndarray] = {}
-    for axis, a, b, sel in _boundary_pairs(labels):
+    for _axis, a, b, sel in _boundary_pairs(labels):
         rows, cols = np.nonzero(sel)
         for r, c in zip(rows, cols):
             x, y = int(a[r, c]), int(b[r, c])

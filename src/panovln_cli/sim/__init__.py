@@ -1,6 +1,15 @@
 """Simulators behind one protocol (``base.Simulator``); backends register by name."""
 
-from .base import AgentState, Observation, Simulator, StepResult, TopDownMap, available_backends, make_simulator, register_backend
+from .base import (
+           AgentState,
+           Observation,
+           Simulator,
+           StepResult,
+           TopDownMap,
+           available_backends,
+           make_simulator,
+           register_backend,
+)
 
 __all__ = ["AgentState", "Observation", "Simulator", "StepResult", "TopDownMap", "available_backends",
            "make_simulator", "register_backend"]

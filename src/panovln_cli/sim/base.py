@@ -6,8 +6,9 @@ heading 0 along -Z and positive to the left. ERPs are heading-centred (``erp.py`
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol, Sequence, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -35,7 +36,7 @@ class AgentState:
         return quat_to_heading(self.rotation)
 
     @staticmethod
-    def from_heading(position: Sequence[float], heading: float) -> "AgentState":
+    def from_heading(position: Sequence[float], heading: float) -> AgentState:
         return AgentState(np.asarray(position, dtype=np.float64), heading_to_quat(heading))
 
 

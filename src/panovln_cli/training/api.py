@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..io import atomic_write_json
 from .distributed import DistInfo, barrier, init_distributed, shutdown
@@ -37,9 +38,8 @@ def load_policy_weights(cfg: Any) -> Callable[[Any, Path], None]:
     """A loader for ``--resume``: the policy's own ``from_pretrained``, copied into the live network."""
 
     def load(net: Any, directory: Path) -> None:
-        from ..policy.model import PanoVLNPolicy
-
         from ..errors import DataError
+        from ..policy.model import PanoVLNPolicy
 
         other = PanoVLNPolicy.from_pretrained(str(directory), runtime=cfg.policy).network
         fix = ("resume with the -c/--set policy settings the run was started with (OUT/config.resolved.yaml), "

@@ -11,8 +11,9 @@ The collator holds only the processor/tokenizer (not the model), so DataLoader w
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 from .loss import IGNORE_INDEX
 

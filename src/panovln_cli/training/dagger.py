@@ -19,9 +19,10 @@ Ranks shard the episodes; each writes ``OUT/dagger-rR/rollouts.rankK.json``. A f
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 

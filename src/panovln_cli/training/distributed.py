@@ -129,10 +129,11 @@ def wrap_model(model: Any, info: DistInfo, strategy: str = "ddp", *, mixed_preci
     import torch
 
     if strategy == "fsdp":
+        from functools import partial
+
         from torch.distributed.fsdp import FullyShardedDataParallel as FSDP
         from torch.distributed.fsdp import MixedPrecision
         from torch.distributed.fsdp.wrap import size_based_auto_wrap_policy
-        from functools import partial
 
         mp = None
         if mixed_precision is not None:

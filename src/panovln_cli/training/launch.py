@@ -14,8 +14,8 @@ import subprocess
 import sys
 from dataclasses import dataclass
 
-from ..errors import ConfigError
 from ..distributed import under_torchrun
+from ..errors import ConfigError
 
 
 @dataclass

@@ -15,7 +15,8 @@ HF's Trainer does.
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 GROUPS = ("vision", "merger", "projector", "language")
 FROZEN_PATTERNS = ("geometry_encoder",)

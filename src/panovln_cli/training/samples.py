@@ -9,8 +9,9 @@ training sees exactly the frames evaluation would feed the policy at that step.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable
+from typing import Any
 
 from ..actions import ACTIONS
 from ..errors import ConfigError, DataError
