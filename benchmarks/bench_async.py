@@ -72,7 +72,7 @@ def main() -> None:
 
     from panovln_cli.bench import load_episodes
     from panovln_cli.config import load_config
-    from panovln_cli.io import read_jsonl
+    from panovln_cli.fileio import read_jsonl
     from panovln_cli.metrics.realworld import load_trial, mean_of
     from panovln_cli.policy.base import build_policy
     from panovln_cli.robot.client import run_trial

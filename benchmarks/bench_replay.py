@@ -23,7 +23,7 @@ import numpy as np
 def build_run(root: Path, steps: int, seed: int, height: int) -> tuple[Path, str]:
     from panovln_cli.actions import ACTIONS
     from panovln_cli.config import load_config
-    from panovln_cli.io import dumps
+    from panovln_cli.fileio import dumps
     from panovln_cli.rundir import prepare_run_dir
     from panovln_cli.sim.base import AgentState
     from panovln_cli.sim.follower import follow_waypoints

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Self
 
 from .errors import ConfigError, MissingDependencyError
-from .io import atomic_write_json, read_json
+from .fileio import atomic_write_json, read_json
 
 log = logging.getLogger(__name__)
 TRACKERS = ("none", "tensorboard", "wandb")

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .errors import DataError
-from .io import JsonlAppender, read_jsonl
+from .fileio import JsonlAppender, read_jsonl
 
 EVENTS = ("start", "request", "response", "motion_start", "motion_end", "pose", "end")
 END_REASONS = ("stop", "timeout", "max_calls", "abort")

@@ -10,7 +10,7 @@ from eval_fakes import PlaneSim, episodes
 from panovln_cli.config import load_config
 from panovln_cli.errors import ConfigError
 from panovln_cli.evaluation import evaluate as ev
-from panovln_cli.io import read_jsonl
+from panovln_cli.fileio import read_jsonl
 from panovln_cli.metrics.nav import SUMMARY_KEYS, compare_metrics, metrics_of_record
 from panovln_cli.rundir import read_records
 

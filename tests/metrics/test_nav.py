@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from panovln_cli.config.sections.eval import SUCCESS_DISTANCE_M
-from panovln_cli.io import dumps
+from panovln_cli.fileio import dumps
 from panovln_cli.metrics.nav import (
     SUMMARY_KEYS,
     compare_metrics,

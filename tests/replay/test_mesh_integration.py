@@ -31,7 +31,7 @@ def _eval_record(sim, cfg, scene_id, start, goal, heading=0.0):
 
 
 def _run_dir(tmp_path, loaded, rec):
-    from panovln_cli.io import dumps
+    from panovln_cli.fileio import dumps
     from panovln_cli.rundir import prepare_run_dir
 
     run = prepare_run_dir(tmp_path / "run", loaded)

@@ -8,7 +8,7 @@ import pytest
 from robot_helpers import FakeRobot, LiveServer, ScriptedPolicy
 
 from panovln_cli.config import load_config
-from panovln_cli.io import read_jsonl
+from panovln_cli.fileio import read_jsonl
 from panovln_cli.metrics.realworld import load_trial
 from panovln_cli.robot.client import run_trial
 from panovln_cli.robot.server import create_app

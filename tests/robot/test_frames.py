@@ -13,7 +13,7 @@ from fastapi.testclient import TestClient
 from robot_helpers import FakeRobot, LiveServer, ScriptedPolicy
 
 from panovln_cli.config import load_config
-from panovln_cli.io import read_jsonl
+from panovln_cli.fileio import read_jsonl
 from panovln_cli.robot.client import run_trial
 from panovln_cli.robot.plan_client import PlanClient
 from panovln_cli.robot.protocol import PlanRequest, ProtocolError, encode_jpeg, expected_frames

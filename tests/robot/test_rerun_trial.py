@@ -11,7 +11,7 @@ from robot_helpers import FakeRobot, LiveServer, ScriptedPolicy
 
 from panovln_cli.cli import main
 from panovln_cli.config import load_config
-from panovln_cli.io import read_jsonl
+from panovln_cli.fileio import read_jsonl
 from panovln_cli.robot.client import run_trial
 from panovln_cli.robot.server import create_app
 from panovln_cli.robot.trial_rerun import open_trial_recording

@@ -13,7 +13,7 @@ import urllib.request
 
 import pytest
 
-from panovln_cli.io import read_jsonl
+from panovln_cli.fileio import read_jsonl
 from panovln_cli.metrics.realworld import load_trial
 
 pytest.importorskip("embreex")

@@ -225,7 +225,7 @@ def read_episodes(path: str | os.PathLike, gt_path: str | os.PathLike | None = "
     With ``scenes_dir`` every ``scene_id`` must exist there (``check_scenes=False`` turns that off).
     Any problem is a :class:`DataError` naming the file, the episode id and the field.
     """
-    from ..io import read_json
+    from ..fileio import read_json
 
     p = Path(path)
     data = read_json(p)
@@ -256,7 +256,7 @@ def read_episodes(path: str | os.PathLike, gt_path: str | os.PathLike | None = "
 
 def load_vocab(path: str | os.PathLike) -> dict | None:
     """The ``instruction_vocab`` of an episode file (None for RxR-CE files, which have none)."""
-    from ..io import read_json
+    from ..fileio import read_json
 
     data = read_json(path)
     return data.get("instruction_vocab") if isinstance(data, dict) else None
@@ -297,7 +297,7 @@ def save_episodes(path: str | os.PathLike, episodes: Sequence[Episode], *, instr
     ``int_ids=None`` writes integer ids when every id is a number (R2R-CE), strings otherwise.
     Returns ``(episodes_path, gt_path or None)``; gt is written only when an episode has gt.
     """
-    from ..io import atomic_write_json
+    from ..fileio import atomic_write_json
 
     if int_ids is None:
         int_ids = all(str(e.episode_id).lstrip("-").isdigit() for e in episodes) and bool(episodes)

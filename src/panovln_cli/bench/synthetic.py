@@ -161,7 +161,7 @@ def _cached_episodes(cfg: Any, item: dict, sidecar: dict, cache: Path) -> dict |
 
 
 def _house_episodes(cfg: Any, item: dict, sidecar: dict, sim: Any, cache: Path) -> dict:
-    from ..io import atomic_write_json
+    from ..fileio import atomic_write_json
 
     sim.load_scene(f"{SCENE_SUBDIR}/{item['name']}.glb")
     rng = np.random.default_rng([int(cfg.bench.seed), int(item["held_out"]), int(item["index"]), 7])
@@ -214,7 +214,7 @@ def build_synthetic_benchmark(cfg: Any, out_dir: str | Path | None = None,
                               progress: Progress | None = None) -> dict[str, Any]:
     """Build (or resume) the synthetic benchmark under ``out_dir``; returns the manifest
     (plus a ``build`` entry with timings and reuse counts that is not written to disk)."""
-    from ..io import atomic_write_json
+    from ..fileio import atomic_write_json
     from .format import Episode, Goal, save_episodes
     from .synthetic_instructions import build_vocab, encode
 

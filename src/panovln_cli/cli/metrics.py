@@ -14,7 +14,7 @@ def _write(out: str | None, fmt: str, text: str) -> None:
     if out:
         from pathlib import Path
 
-        from ..io import atomic_write_text
+        from ..fileio import atomic_write_text
 
         atomic_write_text(Path(out) / f"metrics.{SUFFIX[fmt]}", text)
 

@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from ..io import atomic_write_json, atomic_write_text, dumps, read_json
+from ..errors import DataError
+from ..fileio import atomic_write_json, atomic_write_text, dumps, read_json
 
 PROCEDURAL_SUBDIR = "procedural"
 TURN_BINS_DEG = tuple(range(30, 181, 15))  # 30-45, 45-60, ..., 165-180 (appendix figure)
@@ -108,9 +109,9 @@ def _load_done(out: Path, item: dict, chash: str) -> dict | None:
         return None
     try:
         doc = read_json(f)
-    except Exception:
+    except DataError:  # unreadable: the scene is built again (any other error is a bug and surfaces)
         return None
-    return doc if doc.get("config_hash") == chash else None
+    return doc if isinstance(doc, dict) and doc.get("config_hash") == chash else None
 
 
 def build_dataset(cfg: Any, out_dir: str | Path, *, progress: Progress | None = None) -> dict:
@@ -154,7 +155,7 @@ def build_dataset(cfg: Any, out_dir: str | Path, *, progress: Progress | None = 
 def merge(cfg: Any, out: Path, docs: list[dict]) -> dict:
     """Write the episode files, samples and the report from the per-scene results (in plan order)."""
     from ..bench.format import read_episodes, save_episodes
-    from ..io import atomic_write_json as _wj
+    from ..fileio import atomic_write_json as _wj
 
     eps_json = [e for d in docs for e in d["episodes"]]
     tmp = out / "work" / "_merged.json.gz"

@@ -19,7 +19,7 @@ from typing import Any
 
 from ..bench import load_episodes
 from ..config import LoadedConfig, config_to_yaml
-from ..io import JsonlAppender, atomic_write_json, atomic_write_text
+from ..fileio import JsonlAppender, atomic_write_json, atomic_write_text
 from ..metrics.nav import RunSummary, summarize
 from ..policy.base import build_policy
 from ..rundir import (

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..io import read_json
+from ..fileio import read_json
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ import yaml
 
 from ..config.sections.eval import SUCCESS_DISTANCE_M
 from ..errors import DataError
-from ..io import read_jsonl
+from ..fileio import read_jsonl
 from .nav import DtwMethod, compare_metrics, metrics_of_record, summarize
 from .tables import RunRow
 
@@ -68,7 +68,7 @@ def _records(path: Path) -> tuple[list[dict], Path]:
 def _count_notes(run_dir: Path, n: int) -> list[str]:
     """Say so when episodes.jsonl holds fewer/more records than summary.json counted (a torn or
     edited log): the table is then over other episodes than the run's summary."""
-    from ..io import read_json
+    from ..fileio import read_json
 
     try:
         counted = read_json(run_dir / "summary.json").get("episodes")

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..io import dumps
+from ..fileio import dumps
 from .nav import RunSummary
 from .realworld import TRIAL_KEYS, SettingResult, TrialMetrics, mean_of
 

@@ -34,7 +34,7 @@ from typing import Any
 
 from ..config.sections.policy import PolicyConfig
 from ..errors import ConfigError, DataError
-from ..io import atomic_write_json, read_json
+from ..fileio import atomic_write_json, read_json
 from .base import Plan, PolicyInput
 
 log = logging.getLogger(__name__)

@@ -193,7 +193,7 @@ def data_source_and_size(run: RunDir) -> tuple[str, int]:
     """(source, size in episodes) for the data-scale plot; see the module docstring for the order."""
     import yaml
 
-    from ..io import read_json
+    from ..fileio import read_json
 
     source = run.cfg_value("replay.data_source")
     size = run.cfg_value("replay.train_size")

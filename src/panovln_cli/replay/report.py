@@ -92,7 +92,7 @@ def _thumbnail(sim: Any, rec: EpisodeRecord, success_r: float, dst: Path) -> Non
 
     from PIL import Image
 
-    from ..io import atomic_write_bytes
+    from ..fileio import atomic_write_bytes
     from .topdown import MapRaster
 
     raster = MapRaster(
@@ -214,7 +214,7 @@ def _render_episodes(
             prev_href=f"../{dirs[prev_id]}/index.html" if prev_id else None,
             next_href=f"../{dirs[next_id]}/index.html" if next_id else None,
         )
-        from ..io import atomic_write_text
+        from ..fileio import atomic_write_text
 
         atomic_write_text(d / "index.html", html)
     return rendered
@@ -223,7 +223,7 @@ def _render_episodes(
 def _write_index(
     run: RunDir, records: list[EpisodeRecord], dirs: dict[str, str], rendered: dict[str, dict], tmp: Path
 ) -> None:
-    from ..io import atomic_write_text
+    from ..fileio import atomic_write_text
 
     summary, note = _summary(run, records)
     rows = []
@@ -287,6 +287,6 @@ def _swap_into_place(tmp: Path, target: Path) -> None:
 
 
 def _umask() -> int:
-    from ..io import _umask as umask
+    from ..fileio import _umask as umask
 
     return umask()

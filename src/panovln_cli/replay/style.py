@@ -47,7 +47,7 @@ def save_figure(fig: Any, path: str | Path) -> Path:
     """Render and write the PNG atomically at the figure's dpi (no tight bbox: pixel maps stay exact)."""
     import io
 
-    from ..io import atomic_write_bytes
+    from ..fileio import atomic_write_bytes
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=fig.dpi, facecolor=fig.get_facecolor())
@@ -76,7 +76,7 @@ def write_csv(path: str | Path, header: list[str], rows: list[list[Any]]) -> Pat
     import csv
     import io
 
-    from ..io import atomic_write_text
+    from ..fileio import atomic_write_text
 
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")

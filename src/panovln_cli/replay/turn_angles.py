@@ -24,7 +24,7 @@ import numpy as np
 
 from ..config.sections.replay import TURN_BIN_DEG, TURN_MIN_DEG, TURN_WIDE_DEG
 from ..errors import DataError
-from ..io import read_json
+from ..fileio import read_json
 from . import style
 
 

@@ -19,7 +19,7 @@ import yaml
 from .. import __version__
 from ..config import LoadedConfig, config_to_yaml
 from ..errors import ConfigError, DataError
-from ..io import atomic_write_json, atomic_write_text
+from ..fileio import atomic_write_json, atomic_write_text
 
 CONFIG_FILE = "config.resolved.yaml"
 META_FILE = "meta.json"

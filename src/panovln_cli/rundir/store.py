@@ -14,7 +14,7 @@ from typing import Any
 
 from .. import __version__
 from ..errors import DataError
-from ..io import atomic_write_bytes, dumps, read_json, read_jsonl
+from ..fileio import atomic_write_bytes, dumps, read_json, read_jsonl
 from .layout import CONFIG_FILE, EPISODES_FILE, META_FILE, RANK_GLOB, SUMMARY_FILE, record_files
 from .records import EpisodeRecord, parse_record, validate_record
 

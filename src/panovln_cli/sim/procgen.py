@@ -335,7 +335,7 @@ def house_scene(house: House):
 
 def write_house(house: House, out_dir: str | Path, name: str, *, extra: dict | None = None) -> tuple[Path, Path]:
     """Write ``out_dir/name.glb`` and ``out_dir/name.json`` atomically; returns both paths."""
-    from ..io import atomic_write_bytes, atomic_write_json
+    from ..fileio import atomic_write_bytes, atomic_write_json
 
     out = Path(out_dir)
     glb = out / f"{name}.glb"
@@ -350,7 +350,7 @@ def write_house(house: House, out_dir: str | Path, name: str, *, extra: dict | N
 
 def load_sidecar(path: str | Path) -> dict[str, Any]:
     """Read a house sidecar (``.json`` beside the ``.glb``; a ``.glb`` path is accepted too)."""
-    from ..io import read_json
+    from ..fileio import read_json
 
     p = Path(path)
     if p.suffix == ".glb":

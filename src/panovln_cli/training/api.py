@@ -11,7 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..io import atomic_write_json
+from ..fileio import atomic_write_json
 from .distributed import DistInfo, barrier, init_distributed, shutdown
 from .loss import action_sequence_loss
 

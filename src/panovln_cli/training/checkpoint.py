@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DataError
-from ..io import atomic_write_text
+from ..fileio import atomic_write_text
 
 STATE_FILE = "trainer_state.pt"
 LATEST = "latest"

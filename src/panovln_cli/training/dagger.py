@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..actions import ACTIONS, STOP, pad_with_stop
-from ..io import atomic_write_json, read_json
+from ..fileio import atomic_write_json, read_json
 from ..policy.base import Plan, PolicyInput, one_hot_plan
 from ..sampling import select_states_from_config, stable_seed
 from .distributed import DistInfo, barrier

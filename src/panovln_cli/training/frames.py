@@ -27,7 +27,7 @@ import numpy as np
 
 from ..actions import LEFT, RIGHT, TURN_ANGLE_DEG
 from ..errors import DataError
-from ..io import atomic_write_bytes
+from ..fileio import atomic_write_bytes
 
 log = logging.getLogger(__name__)
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")

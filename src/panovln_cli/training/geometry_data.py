@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DataError
-from ..io import atomic_write_bytes
+from ..fileio import atomic_write_bytes
 
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, DataError
-from ..io import atomic_write_bytes, atomic_write_json
+from ..fileio import atomic_write_bytes, atomic_write_json
 from .geometry_data import DepthPairs, benchmark_houses, cached_pairs, digest, render_pairs, split_pairs
 
 __all__ = ["DepthPairs", "PretrainResult", "benchmark_houses", "build_depth_model", "cached_pairs", "depth_loss",

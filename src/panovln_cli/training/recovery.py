@@ -119,7 +119,7 @@ def write_recovery_shard(cfg: Any, episodes: list[Any], out: Any, rank: int, wor
     from dataclasses import asdict
     from pathlib import Path
 
-    from ..io import atomic_write_json, read_json
+    from ..fileio import atomic_write_json, read_json
     from .dagger import _rotations
 
     key = recovery_key(cfg, episodes, world_size)
@@ -142,7 +142,7 @@ def read_recovery(cfg: Any, episodes: list[Any], out: Any, world_size: int) -> t
     from pathlib import Path
 
     from ..errors import DataError
-    from ..io import read_json
+    from ..fileio import read_json
     from .dagger import _sample_from_json, pseudo_episode
 
     key = recovery_key(cfg, episodes, world_size)

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from ..io import JsonlAppender
+from ..fileio import JsonlAppender
 from . import checkpoint as ckpt
 from .distributed import DistInfo, all_reduce_mean, barrier, shard_indices, unwrap, wrap_model
 from .optim import freeze_frozen, make_optimizer, make_scheduler, warmup_steps
