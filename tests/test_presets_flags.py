@@ -13,6 +13,7 @@ import importlib
 
 import pytest
 
+from config_helpers import flatten
 from panovln_cli.config import load_config
 from panovln_cli.config.loader import ConfigError, presets_root, resolve_preset_path
 from test_presets_tables import dry_run
@@ -49,17 +50,7 @@ IGNORED = {"name", "description"}
 
 
 def flat(cfg) -> dict:
-    out: dict = {}
-
-    def walk(d, prefix=""):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                walk(v, f"{prefix}{k}.")
-            else:
-                out[f"{prefix}{k}"] = v
-
-    walk(cfg.model_dump(mode="json"))
-    return {k: v for k, v in out.items() if k not in IGNORED}
+    return flatten(cfg, IGNORED)
 
 
 class _Loaded(Exception):

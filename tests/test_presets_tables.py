@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from config_helpers import flatten
 from panovln_cli.config import load_config
 from panovln_cli.config.loader import presets_root, resolve_preset_path
 from panovln_cli.config.sections import cge as cge_mod
@@ -53,17 +54,7 @@ def cfg(name: str):
 
 @cache
 def flat(name: str) -> dict:
-    out: dict = {}
-
-    def walk(d, prefix=""):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                walk(v, f"{prefix}{k}.")
-            else:
-                out[f"{prefix}{k}"] = v
-
-    walk(cfg(name).model_dump(mode="json"))
-    return out
+    return flatten(cfg(name))
 
 
 def diff(a: str, b: str) -> set[str]:
