@@ -13,7 +13,7 @@ sim: {backend: mesh, scenes_dir: data/scene_datasets, erp_height: 240, depth: tr
   nav_inside_test: true, scene_cache: 2, habitat_scene_dataset_config: null, habitat_erp_forward: center,
   habitat_navmesh_recompute: false}
 bench: {name: synthetic, split: val_unseen, data_dir: data/datasets, scenes_dir: null, synthetic_dir: data/synthetic-train30,
-  episodes: null, dataset: null, build_synthetic: false, seed: 0, houses_train: 30, houses_val_unseen: 3,
+  languages: null, episodes: null, dataset: null, build_synthetic: false, seed: 0, houses_train: 30, houses_val_unseen: 3,
   houses_val_dev: 0, episodes_per_house: 30, val_seen_per_house: 0, val_unseen_per_house: 1, min_geodesic_m: 3.0,
   max_geodesic_m: 20.0, min_house_area_m2: 60.0, max_house_area_m2: 160.0, cross_room_fraction: 0.85,
   furniture: true, ceilings: true, build_workers: null}
@@ -86,6 +86,8 @@ train:
   keep_checkpoints: 20
   log_every: 10
   tensorboard: false
+  tracker: none
+  tracker_project: panovln
   num_workers: 0
   frame_cache_dir: data/frames-train30
   max_episodes: null
@@ -131,14 +133,14 @@ data:
   random_samples_per_episode: 4
 eval: {success_distance_m: 3.0, max_steps: 500, workers: 1, batch: 8, dtw: exact, render_on_demand: true,
   seed: 0, oracle_stop_radius_m: 0.5, forward_max_steps: null, history_cache_frames: 16, fsync: true,
-  metrics_tolerance: 1.0e-06}
-robot: {host: 127.0.0.1, port: 8765, token_env: null, max_request_mb: 8.0, max_pixels: 8388608, session_history: 100,
-  max_sessions: 32, max_batch: 8, batch_wait_ms: 5.0, server_url: 'http://127.0.0.1:8765', request_timeout_s: 10.0,
-  max_calls: 200, trial_timeout_s: 600.0, jpeg_quality: 90, send_width: 960, asynchronous: false, async_min_tail: 1,
-  setting: null, camera: '0', camera_width: 1920, camera_height: 960, camera_frame_timeout_s: 2.0, network_interface: eth0,
-  dds_domain: 0, sdk_timeout_s: 10.0, stop_timeout_s: 0.2, kp: 3.0, kd: 0.5, max_vx: 1.0, max_vyaw: 1.2,
-  position_tolerance_m: 0.1, yaw_tolerance_rad: 0.1, control_hz: 20.0, odom_stale_s: 0.3, step_timeout_s: 5.0,
-  sim_forward_speed: 0.5, sim_turn_rate: 1.0, sim_network_delay_s: 0.0}
+  tracker: none, tracker_project: panovln, metrics_tolerance: 1.0e-06}
+robot: {host: 127.0.0.1, port: 8765, token_env: null, max_request_mb: 8.0, max_pixels: 8388608, max_frames_per_call: 32,
+  session_history: 100, max_sessions: 32, max_batch: 8, batch_wait_ms: 5.0, server_url: 'http://127.0.0.1:8765',
+  request_timeout_s: 10.0, max_calls: 200, trial_timeout_s: 600.0, jpeg_quality: 90, send_width: 960,
+  asynchronous: false, async_min_tail: 1, setting: null, camera: '0', camera_width: 1920, camera_height: 960,
+  camera_frame_timeout_s: 2.0, network_interface: eth0, dds_domain: 0, sdk_timeout_s: 10.0, stop_timeout_s: 0.2,
+  kp: 3.0, kd: 0.5, max_vx: 1.0, max_vyaw: 1.2, position_tolerance_m: 0.1, yaw_tolerance_rad: 0.1, control_hz: 20.0,
+  odom_stale_s: 0.3, step_timeout_s: 5.0, sim_forward_speed: 0.5, sim_turn_rate: 1.0, sim_network_delay_s: 0.0}
 replay: {markers: 4, erp_height: 240, video_erp_height: 480, fps: 8.0, inset_fraction: 0.42, map_px_per_m: 20.0,
   video: false, dpi: 120, data_source: null, train_size: null, turn_bin_deg: 15.0, turn_min_deg: 30.0,
   attention_layers: all}
