@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, DataError, MissingDependencyError
+from .image_processing import MergedGrid
 
 log = logging.getLogger(__name__)
 
@@ -77,21 +78,13 @@ def spec_for(kind: str) -> BackboneSpec:
 
 
 @dataclass
-class ImageFeatures:
+class ImageFeatures(MergedGrid):
     """One image's merged visual tokens (and Qwen3-VL deepstack features), in token order."""
 
     merged: Any  # torch.Tensor (n_tokens, hidden)
     grid_thw: tuple[int, int, int]  # patch grid (t, h, w)
     merge_size: int
     deepstack: tuple = field(default_factory=tuple)  # per deepstack layer: (n_tokens, hidden)
-
-    @property
-    def rows(self) -> int:
-        return self.grid_thw[1] // self.merge_size
-
-    @property
-    def cols(self) -> int:
-        return self.grid_thw[2] // self.merge_size
 
     @property
     def num_tokens(self) -> int:

@@ -11,16 +11,11 @@ from typing import Any
 import numpy as np
 
 
-@dataclass
-class ProcessedImage:
-    pixel_values: Any  # torch.Tensor (n_patches, C·T·p·p)
+class MergedGrid:
+    """Rows and columns of merged tokens of an image with ``grid_thw`` patches and ``merge_size``."""
+
     grid_thw: tuple[int, int, int]
     merge_size: int
-
-    @property
-    def num_tokens(self) -> int:
-        t, h, w = self.grid_thw
-        return t * h * w // (self.merge_size ** 2)
 
     @property
     def rows(self) -> int:
@@ -29,6 +24,18 @@ class ProcessedImage:
     @property
     def cols(self) -> int:
         return self.grid_thw[2] // self.merge_size
+
+
+@dataclass
+class ProcessedImage(MergedGrid):
+    pixel_values: Any  # torch.Tensor (n_patches, C·T·p·p)
+    grid_thw: tuple[int, int, int]
+    merge_size: int
+
+    @property
+    def num_tokens(self) -> int:
+        t, h, w = self.grid_thw
+        return t * h * w // (self.merge_size ** 2)
 
 
 def process_image(image_processor: Any, img: np.ndarray) -> ProcessedImage:
