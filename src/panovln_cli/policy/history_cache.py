@@ -5,9 +5,10 @@ never fused with geometry), so once encoded they can be reused by every later ca
 the same frame. Keys are ``(frame index, encoder size, observation mode)`` within an episode's
 bucket; buckets are keyed by episode (or robot-server session) id, so interleaved sessions never
 see each other's frames, and the least recently used bucket beyond ``max_episodes`` is dropped.
-To make reuse *bit-identical* to recomputing, the policy always runs the vision tower on one image
-at a time (cache on or off), so a frame's features never depend on which other images share the
-batch (:meth:`PanoVLNModel.encode_each`).
+Reuse is *bit-identical* to recomputing because a frame's features never depend on which other
+images share the vision-tower call (row-wise layers, attention within each image; checked on CPU by
+tests/policy/test_history_cache.py), so the policy encodes all of a call's new images -- of every
+episode of a batched call -- at once (:meth:`PanoVLNModel.encode_each`).
 
 Frames that leave the sampling window never come back (indices only move forward), so entries
 older than the window are dropped (:meth:`prune`), bounding a bucket at ``window`` frames.

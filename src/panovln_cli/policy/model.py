@@ -2,9 +2,9 @@
 
 One call (``plan``, or ``plan_batch`` for several episodes at once): sample up to M history frames (:func:`.inputs.history_indices`), prepare the
 current ERP (resize → pole crop) and the history ERPs, reuse cached history features
-(:mod:`.history_cache`), encode the rest one image at a time, fuse geometry into the current
-image's tokens, prefill the prompt and decode H action words with q per position
-(:mod:`.decoding`). ``Plan.info`` carries the visual-token budget N_c + M·N_h, the timing and the
+(:mod:`.history_cache`), encode the rest (of all the batch's samples) in one vision-tower call,
+fuse geometry into the current image's tokens, prefill the prompt and decode H action words with q
+per position (:mod:`.decoding`). ``Plan.info`` carries the visual-token budget N_c + M·N_h, the timing and the
 cache statistics.
 
 Checkpoint directory (``save_pretrained`` / ``from_pretrained``)::
@@ -223,12 +223,10 @@ class PanoVLNPolicy:
             return self._plan_batch(inputs)
 
     def _prepare(self, inp: PolicyInput) -> dict[str, Any]:
-        """One sample of a call: inputs built, vision features encoded (cached history reused)."""
-        import torch
-
+        """One sample of a call, before any encoding: its history sampled and looked up in the cache,
+        its inputs built (images only where no cached features exist)."""
         from .inputs import build_call_inputs, history_indices
 
-        t0 = time.perf_counter()
         cfg, net = self.cfg, self.network
         cur = len(inp.history) - 1 if len(inp.history) else 0
         self.cache.select(inp.episode_id, cur)  # this episode's (session's) frames only
@@ -240,25 +238,32 @@ class PanoVLNPolicy:
         call = build_call_inputs(net.backbone, cfg, inp.instruction, inp.observation, frames, hidx,
                                  history_grids=[c.grid_thw if c is not None else None for c in cached],
                                  geometry_cfg=cfg.geometry if net.uses_geometry else None, depth=inp.depth)
-        t1 = time.perf_counter()
+        return {"inp": inp, "cur": cur, "hidx": hidx, "keys": keys, "call": call, "feats": cached + [None]}
+
+    def _encode(self, samples: list[dict[str, Any]]) -> None:
+        """Every sample's images without cached features in one vision-tower call (features never
+        depend on the other images of the call); new history features go into each episode's cache."""
+        import torch
+
+        cfg = self.cfg
+        todo = [(s, k) for s in samples for k, img in enumerate(s["call"].images) if img is not None]
         with torch.inference_mode():
-            todo = [p for p in call.images if p is not None]
-            fresh = iter(net.encode_each(todo))
-            feats = []
-            for k, (img, c) in enumerate(zip(call.images, cached + [None])):
-                if c is not None:
-                    feats.append(c)
+            fresh = self.network.encode_each([s["call"].images[k] for s, k in todo]) if todo else []
+        for (s, k), f in zip(todo, fresh):
+            s["feats"][k] = f
+        for s in samples:
+            self.cache.select(s["inp"].episode_id, s["cur"])
+            call, hidx = s["call"], s["hidx"]
+            for k, img in enumerate(call.images):
+                if img is None:
                     continue
-                f = next(fresh)
                 t, h, w = img.grid_thw
                 self.cache.record_encoded(t * h * w)
                 if k < len(hidx):
-                    self.cache.put(keys[k], f)
-                feats.append(f)
-        if hidx:
-            self.cache.prune(max(0, cur - cfg.history_window))
-        return {"call": call, "feats": feats, "t0": t0, "inputs_s": t1 - t0,
-                "vision_s": time.perf_counter() - t1, "cache": self.cache.stats.as_dict()}
+                    self.cache.put(s["keys"][k], s["feats"][k])
+            if hidx:
+                self.cache.prune(max(0, s["cur"] - cfg.history_window))
+            s["cache"] = self.cache.stats.as_dict()
 
     def _plan_batch(self, inputs: list[PolicyInput]) -> list[Plan]:
         import numpy as np
@@ -269,6 +274,8 @@ class PanoVLNPolicy:
         t_start = time.perf_counter()
         net = self.network
         samples = [self._prepare(inp) for inp in inputs]
+        t1 = time.perf_counter()
+        self._encode(samples)
         t2 = time.perf_counter()
         with torch.inference_mode():
             geo = [k for k, s in enumerate(samples) if net.uses_geometry and s["call"].geometry_input is not None]
@@ -295,7 +302,7 @@ class PanoVLNPolicy:
             call = s["call"]
             info = call.budget()
             info.update({
-                "timing": {"inputs_s": s["inputs_s"], "vision_s": s["vision_s"], "geometry_s": t3 - t2,
+                "timing": {"inputs_s": t1 - t_start, "vision_s": t2 - t1, "geometry_s": t3 - t2,
                            **res.timing, "call_s": end - t_start},
                 "vision_patches": sum(p.grid_thw[0] * p.grid_thw[1] * p.grid_thw[2] for p in call.images if p),
                 "cache": s["cache"], "forwards": res.forwards, "scores": res.scores.tolist(),

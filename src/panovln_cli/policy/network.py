@@ -50,12 +50,34 @@ class PanoVLNModel(nn.Module):
         """All images in one vision-tower call (training)."""
         return self.backbone.encode_images(pixel_values, image_grid_thw)
 
+    # most patches one inference vision-tower call takes (more are split over several calls)
+    max_patches_per_call = 65536
+
     def encode_each(self, images: Sequence[Any]) -> list[ImageFeatures]:
-        """One vision-tower call per image (inference): a frame's features never depend on the others."""
-        out = []
-        for img in images:
-            grid = torch.tensor([img.grid_thw], dtype=torch.long)
-            out.append(self.backbone.encode_images(img.pixel_values, grid)[0])
+        """Per-image features of ``images`` (inference), from as few vision-tower calls as
+        :attr:`max_patches_per_call` allows: the patches concatenated with their ``grid_thw`` (the
+        tower attends within each image, ``cu_seqlens``), the features split back per image and
+        copied out of the shared output, so a cached frame keeps only its own tokens alive.
+        A frame's features do not depend on which images share the call (row-wise ops and
+        per-image attention; on CPU bit for bit, which tests/policy/test_history_cache.py checks)."""
+        images = list(images)
+        out: list[ImageFeatures] = []
+        start = 0
+        while start < len(images):
+            end, n = start, 0
+            while end < len(images) and (end == start or n + _patches(images[end]) <= self.max_patches_per_call):
+                n += _patches(images[end])
+                end += 1
+            chunk = images[start:end]
+            grid = torch.tensor([img.grid_thw for img in chunk], dtype=torch.long)
+            pv = chunk[0].pixel_values if len(chunk) == 1 else torch.cat([img.pixel_values for img in chunk], dim=0)
+            feats = self.backbone.encode_images(pv, grid)
+            if len(chunk) > 1:
+                feats = [f.with_merged(f.merged.clone()) if not f.deepstack else
+                         ImageFeatures(f.merged.clone(), f.grid_thw, f.merge_size, tuple(d.clone() for d in f.deepstack))
+                         for f in feats]
+            out += feats
+            start = end
         return out
 
     # ------------------------------------------------------------------ geometry
@@ -103,6 +125,11 @@ class PanoVLNModel(nn.Module):
             mm_token_type_ids=batch["mm_token_type_ids"].to(dev), image_grid_thw=batch["image_grid_thw"].to(dev),
             mm_encoder_outputs=self.backbone.encoder_outputs(feats), labels=batch["labels"].to(dev),
         )
+
+
+def _patches(img: Any) -> int:
+    t, h, w = img.grid_thw
+    return int(t * h * w)
 
 
 def build_fusion(geom_cfg: Any, feature_dim: int, hidden_size: int, device=None, dtype=None) -> nn.Module:
