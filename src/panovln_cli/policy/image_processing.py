@@ -70,11 +70,30 @@ def _size_limits(ip: Any) -> tuple[int, int]:
     return int(size.shortest_edge), int(size.longest_edge)
 
 
+_CHANNEL_OFFSETS = np.arange(3, dtype=np.intp) * 256
+_TABLES: dict[tuple, np.ndarray] = {}
+
+
+def _normalised_table(ip: Any) -> np.ndarray:
+    """The normalised value of every uint8 level per channel, flat (channel c's 256 values at
+    ``256·c``): the same float64 rescale, float32 cast, ``(x − mean) / std`` in float32 as on the
+    image, so looking a pixel up gives the bits computing it would."""
+    key = (float(ip.rescale_factor), tuple(float(v) for v in ip.image_mean), tuple(float(v) for v in ip.image_std))
+    table = _TABLES.get(key)
+    if table is None:
+        mean = np.asarray(ip.image_mean, dtype=np.float32)
+        std = np.asarray(ip.image_std, dtype=np.float32)
+        levels = (np.arange(256, dtype=np.float64) * ip.rescale_factor).astype(np.float32)
+        table = _TABLES[key] = np.ascontiguousarray(((levels[:, None] - mean) / std).T).ravel()
+    return table
+
+
 def fast_process_image(ip: Any, img: np.ndarray) -> ProcessedImage:
     """What ``Qwen2VLImageProcessorPil`` makes of one RGB uint8 (H, W, 3) image, without its generic
     machinery: ``smart_resize`` to multiples of patch·merge (PIL, the processor's resample filter),
-    ``x·rescale_factor`` in float64 cast to float32, ``(x − mean) / std`` in float32, and the same
-    patch layout (merge-window order, the frame repeated ``temporal_patch_size`` times). Bit-identical
+    ``x·rescale_factor`` in float64 cast to float32, ``(x − mean) / std`` in float32 (looked up per
+    uint8 level, :func:`_normalised_table`), and the same patch layout (merge-window order, the
+    frame repeated ``temporal_patch_size`` times). Bit-identical
     ``pixel_values`` (tests/policy/test_inputs.py checks it)."""
     import torch
     from PIL import Image
@@ -86,10 +105,7 @@ def fast_process_image(ip: Any, img: np.ndarray) -> ProcessedImage:
     rh, rw = smart_resize(h, w, factor=p * m, min_pixels=lo, max_pixels=hi)
     if (rh, rw) != (h, w):
         img = np.asarray(Image.fromarray(np.ascontiguousarray(img)).resize((rw, rh), resample=int(ip.resample)))
-    mean = np.asarray(ip.image_mean, dtype=np.float32)
-    std = np.asarray(ip.image_std, dtype=np.float32)
-    x = (img.astype(np.float64) * ip.rescale_factor).astype(np.float32)
-    x = (x - mean) / std
+    x = _normalised_table(ip)[img + _CHANNEL_OFFSETS]  # = ((img·rescale in float64 → float32) − mean) / std
     gh, gw = rh // p, rw // p
     x = x.reshape(gh // m, m, p, gw // m, m, p, 3).transpose(0, 3, 1, 4, 6, 2, 5)  # (gh/m, gw/m, m, m, C, p, p)
     x = np.broadcast_to(x[:, :, :, :, :, None], (*x.shape[:5], t, p, p))
