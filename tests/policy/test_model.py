@@ -176,6 +176,45 @@ def test_plan_batch_equals_plan_of_each_input_alone(policy):
         policy.plan_batch([inps[1], inps[1]])
 
 
+def test_plan_batch_with_cache_hits_and_misses_equals_each_episode_alone_uncached(policy):
+    """One batch that mixes an episode whose history is cached, one with part of it cached, a fresh one
+    (all misses) and one without history: every plan equals that episode's call alone with the cache
+    off, and the cache holds each episode's own frames (one vision-tower call for the whole batch)."""
+    eps = {f"m{k}": _frames(40, seed=10 + k) for k in range(4)}
+    rounds = [{"m0": 20, "m1": 6}, {"m0": 21, "m1": 15, "m2": 33, "m3": 0}]
+    policy.cache.enabled = True
+    policy.reset()
+    calls = []
+    orig = policy.network.encode_each
+
+    def counting(images):
+        calls.append(len(images))
+        return orig(images)
+
+    policy.network.encode_each = counting
+    try:
+        batched = [policy.plan_batch([_inp(eps[e], s, ep=e) for e, s in r.items()]) for r in rounds]
+    finally:
+        policy.network.encode_each = orig
+    assert len(calls) == len(rounds)  # one encode per batched call
+    hits_after_second = policy.cache.stats.hits
+    assert hits_after_second > 0
+    for e in ("m0", "m1", "m2"):
+        assert len(policy.cache.buckets[e].entries) > 0
+    policy.cache.enabled = False
+    try:
+        for r, plans in zip(rounds, batched):
+            for (e, s), b in zip(r.items(), plans):
+                policy.reset(e)
+                a = policy.plan(_inp(eps[e], s, ep=e))
+                assert a.actions == b.actions, (e, s)
+                np.testing.assert_allclose(b.q, a.q, atol=1e-5)
+                assert a.info["history_frames"] == b.info["history_frames"]
+    finally:
+        policy.cache.enabled = True
+        policy.reset()
+
+
 def test_depth_geometry_policy_batches_fusing_each_current_image():
     pol = make_policy("panovln", _cfg("policy.geometry.encoder=depth", "policy.geometry.input_size=[256,128]"))
     assert pol.needs_depth
