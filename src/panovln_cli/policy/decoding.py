@@ -102,6 +102,33 @@ def output_cache(out) -> Any:
     return c if c is not None else getattr(out, "past_key_values", None)
 
 
+def rope_positions(model: Any, input_ids, mm_token_type_ids, image_grid_thw, attention_mask):
+    """The M-RoPE ``position_ids`` (3, 1, L) of one prompt, as the model's own prefill computes them
+    (its ``get_rope_index``), so that a caller can compute them once per prompt layout and pass them
+    with the prefill; ``None`` for a model without M-RoPE."""
+    inner = getattr(model, "model", None)
+    fn = getattr(inner, "get_rope_index", None)
+    if fn is None or not hasattr(inner, "rope_deltas"):
+        return None
+    pos, _ = fn(input_ids, mm_token_type_ids=mm_token_type_ids, image_grid_thw=image_grid_thw,
+                attention_mask=attention_mask)
+    return pos
+
+
+def _rope_deltas(model: Any, batch: dict[str, Any], lengths) -> Any:
+    """Each sample's M-RoPE delta (next position − real length) after the prefill: from the
+    ``position_ids`` the prefill was given (``max + 1 − length``, what ``get_rope_index`` returns, which
+    the model is then told as its ``rope_deltas``), else what the model computed itself."""
+    inner = getattr(model, "model", None)
+    pos = batch.get("position_ids")
+    if pos is None:
+        return getattr(inner, "rope_deltas", None)
+    deltas = (pos.amax(dim=(0, 2)) + 1 - lengths.to(pos.device)).view(-1, 1)
+    if inner is not None and hasattr(inner, "rope_deltas"):
+        inner.rope_deltas = deltas  # the model's own incremental path (and generate) reads it
+    return deltas
+
+
 def _step(model, tokens: tuple[int, ...], cache, device) -> tuple[Any, Any]:
     """Feed ``tokens`` after ``cache``; returns (log-probs at every fed position (n, V), cache)."""
     import torch
@@ -134,6 +161,8 @@ def collate_prefills(prefills: Sequence[dict[str, Any]], pad_token_id: int = 0) 
     Images follow the batch order (sample 0's images, then sample 1's, …), which is the order in which
     the model scatters features into image pads and walks ``image_grid_thw`` for M-RoPE; position ids
     skip the pads (``get_rope_index`` reads ``attention_mask``), so every sample keeps its positions.
+    Prefills that carry their own ``position_ids`` ((3, 1, L), :func:`rope_positions`) get them
+    left-padded with 0 at the pads, the tensor the model would compute.
     """
     import torch
 
@@ -151,6 +180,11 @@ def collate_prefills(prefills: Sequence[dict[str, Any]], pad_token_id: int = 0) 
         mask[i, n - m:] = p["attention_mask"][0]
         mm[i, n - m:] = p["mm_token_type_ids"][0]
     out: dict[str, Any] = {"input_ids": ids, "attention_mask": mask, "mm_token_type_ids": mm}
+    if all("position_ids" in p for p in prefills):  # precomputed M-RoPE positions: pads at 0, as the model sets them
+        pos = torch.zeros((3, b, n), dtype=prefills[0]["position_ids"].dtype, device=dev)
+        for i, (p, m) in enumerate(zip(prefills, lens)):
+            pos[:, i, n - m:] = p["position_ids"][:, 0]
+        out["position_ids"] = pos
     if all("image_grid_thw" in p for p in prefills):
         out["image_grid_thw"] = torch.cat([p["image_grid_thw"] for p in prefills], dim=0)
     if all("mm_encoder_outputs" in p for p in prefills):
@@ -190,7 +224,7 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
         cache = output_cache(out)
         logp = _log_softmax(out.logits[:, -1])
         t1 = time.perf_counter()
-        deltas = getattr(getattr(model, "model", None), "rope_deltas", None)
+        deltas = _rope_deltas(model, batch, lengths)
         # next position of each sample: its real length plus its M-RoPE delta (what the model's own
         # incremental path computes from the cache length, which padding would shift)
         pos = lengths.to(device).view(b, 1)
@@ -239,6 +273,7 @@ def _greedy_decode_one(model: Any, prefill: dict[str, Any], vocab: ActionVocabul
         out = model(**prefill, use_cache=True, logits_to_keep=1)
         next_logp = _log_softmax(out.logits[0, -1])
         cache = output_cache(out)
+        _rope_deltas(model, prefill, torch.tensor([prefill["input_ids"].shape[1]]))
         t1 = time.perf_counter()
         forwards = 1
         actions: list[str] = []
@@ -278,7 +313,8 @@ def sequence_word_scores(model: Any, prefill: dict[str, Any], vocab: ActionVocab
 
     base = prefill["input_ids"][0].tolist()
     out = np.zeros((len(actions), len(ACTIONS)))
-    extra = {k: v for k, v in prefill.items() if k not in ("input_ids", "attention_mask", "mm_token_type_ids")}
+    extra = {k: v for k, v in prefill.items()
+             if k not in ("input_ids", "attention_mask", "mm_token_type_ids", "position_ids")}
     with torch.inference_mode():
         prefix: list[int] = []
         for i, chosen in enumerate(actions):

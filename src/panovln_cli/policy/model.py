@@ -28,6 +28,7 @@ import logging
 import os
 import tempfile
 import time
+from collections import OrderedDict
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,7 @@ FUSION_FILE = "fusion.safetensors"
 GEOMETRY_FILE = "geometry.safetensors"
 FORMAT = "panovln-policy"
 VERSION = 1
+ROPE_MEMO_SIZE = 512
 RUNTIME_FIELDS = ("device", "dtype", "attn_implementation", "history_cache", "cpu_threads")
 
 
@@ -104,6 +106,7 @@ class PanoVLNPolicy:
         self.vocab = ActionVocabulary.from_tokenizer(network.backbone.tokenizer)
         self.cache = HistoryFeatureCache(enabled=bool(cfg.history_cache))
         self.calls = 0
+        self._rope_memo: OrderedDict = OrderedDict()  # prompt layout -> M-RoPE position ids
         if cfg.observation == "perspective" and network.uses_geometry:
             log.info("perspective mode: geometry fusion is off (it aligns ERP features)")
 
@@ -265,6 +268,27 @@ class PanoVLNPolicy:
                 self.cache.prune(max(0, s["cur"] - cfg.history_window))
             s["cache"] = self.cache.stats.as_dict()
 
+    def _rope_positions(self, call: Any):
+        """The call's M-RoPE position ids (3, 1, L), computed by the model's ``get_rope_index`` once per
+        prompt layout (text + image grids): an episode's calls repeat a few layouts, and the model
+        would otherwise walk every sample's tokens in Python at each batched prefill."""
+        from .decoding import rope_positions
+
+        if not call.prompt_text:
+            return None  # no layout key: the model computes the positions itself
+        key = (call.prompt_text, int(call.input_ids.shape[1]),
+               tuple(tuple(int(x) for x in g) for g in call.image_grid_thw.tolist()))
+        hit = self._rope_memo.get(key)
+        if hit is None and key not in self._rope_memo:
+            hit = rope_positions(self.network.vlm, call.input_ids, call.mm_token_type_ids, call.image_grid_thw,
+                                 call.attention_mask)
+            self._rope_memo[key] = hit
+            while len(self._rope_memo) > ROPE_MEMO_SIZE:
+                self._rope_memo.popitem(last=False)
+        else:
+            self._rope_memo.move_to_end(key)
+        return hit
+
     def _plan_batch(self, inputs: list[PolicyInput]) -> list[Plan]:
         import numpy as np
         import torch
@@ -286,10 +310,16 @@ class PanoVLNPolicy:
                     f[-1] = net.fuse(f[-1], g, c.current_rows, c.current_cols, c.lat_top, c.lat_bottom)
             t3 = time.perf_counter()
             dev = net.device
-            prefills = [{"input_ids": s["call"].input_ids.to(dev), "attention_mask": s["call"].attention_mask.to(dev),
-                         "mm_token_type_ids": s["call"].mm_token_type_ids.to(dev),
-                         "image_grid_thw": s["call"].image_grid_thw.to(dev),
-                         "mm_encoder_outputs": net.backbone.encoder_outputs(s["feats"])} for s in samples]
+            prefills = []
+            for s in samples:
+                c = s["call"]
+                p = {"input_ids": c.input_ids.to(dev), "attention_mask": c.attention_mask.to(dev),
+                     "mm_token_type_ids": c.mm_token_type_ids.to(dev), "image_grid_thw": c.image_grid_thw.to(dev),
+                     "mm_encoder_outputs": net.backbone.encoder_outputs(s["feats"])}
+                pos = self._rope_positions(c)
+                if pos is not None:
+                    p["position_ids"] = pos.to(dev, copy=True)
+                prefills.append(p)
             pad = getattr(net.backbone.tokenizer, "pad_token_id", None)
             if pad is None or int(pad) == net.backbone.image_token_id:  # a pad must never read as an image
                 pad = 0
