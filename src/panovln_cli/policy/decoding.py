@@ -110,8 +110,11 @@ def rope_positions(model: Any, input_ids, mm_token_type_ids, image_grid_thw, att
     fn = getattr(inner, "get_rope_index", None)
     if fn is None or not hasattr(inner, "rope_deltas"):
         return None
-    pos, _ = fn(input_ids, mm_token_type_ids=mm_token_type_ids, image_grid_thw=image_grid_thw,
-                attention_mask=attention_mask)
+    try:
+        pos, _ = fn(input_ids, mm_token_type_ids=mm_token_type_ids, image_grid_thw=image_grid_thw,
+                    attention_mask=attention_mask)
+    except TypeError:  # another get_rope_index signature: leave the positions to the model's prefill
+        return None
     return pos
 
 
