@@ -232,3 +232,28 @@ def test_depth_geometry_policy_batches_fusing_each_current_image():
     for a, b in zip(alone, batch):
         assert a.actions == b.actions
         np.testing.assert_allclose(b.q, a.q, atol=1e-5)
+
+
+def test_encode_each_in_one_or_several_tower_calls_equals_encoding_each_image_alone(policy):
+    """``encode_each`` concatenates the images' patches into as few vision-tower calls as
+    ``max_patches_per_call`` allows; each image's features are the ones it gets alone (bit for bit on
+    CPU) and are not views of the shared output."""
+    from panovln_cli.policy.inputs import build_call_inputs
+
+    net = policy.network
+    frames = _frames(4, seed=9)
+    call = build_call_inputs(net.backbone, policy.cfg, "go", frames[0], frames[1:], [0, 1, 2])
+    images = call.images * 2
+    with torch.inference_mode():
+        alone = [net.encode_each([img])[0] for img in images]
+        together = net.encode_each(images)
+        old = net.max_patches_per_call
+        net.max_patches_per_call = 100  # 96-patch current image + 32-patch history frames: several calls
+        try:
+            chunked = net.encode_each(images)
+        finally:
+            net.max_patches_per_call = old
+    for a, b, c in zip(alone, together, chunked):
+        assert a.grid_thw == b.grid_thw == c.grid_thw
+        assert torch.equal(a.merged, b.merged) and torch.equal(a.merged, c.merged)
+    assert together[0].merged.untyped_storage().nbytes() == together[0].merged.numel() * 4
