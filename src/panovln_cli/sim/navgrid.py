@@ -35,6 +35,7 @@ from .base import TopDownMap
 INF = float("inf")
 FIELD_CACHE = 64  # geodesic fields kept per grid
 GOAL_INIT_CELLS = 3.0  # fast marching starts from the analytic circle of this radius (cells)
+SCALAR_SEGMENT_POINTS = 64  # segment_free tests segments of up to this many points without arrays
 
 
 @dataclass(frozen=True)
@@ -261,13 +262,41 @@ class NavGrid:
 
     # ------------------------------------------------------------------ segments and paths
     def segment_free(self, a, b, step: float | None = None) -> bool:
+        """Whether ``n`` evenly spaced points of ``a → b`` (``step`` apart at most, half a cell by
+        default) all lie on walkable cells. Short segments (every agent step and collision
+        bisection) are tested point by point in plain floats with the same arithmetic as the
+        array path (``np.linspace`` then ``walkable_points``), stopping at the first blocked point."""
         a = np.asarray(a, float)
         b = np.asarray(b, float)
         length = math.hypot(b[0] - a[0], b[2] - a[2])
         n = max(2, math.ceil(length / (step or self.cell_m / 2)) + 1)
+        if n <= SCALAR_SEGMENT_POINTS:
+            free = self._segment_free_scalar(float(a[0]), float(a[2]), float(b[0]), float(b[2]), n)
+            if free is not None:
+                return free
         t = np.linspace(0.0, 1.0, n)
         pts = np.stack([a[0] + t * (b[0] - a[0]), a[2] + t * (b[2] - a[2])], axis=1)
         return bool(self.walkable_points(pts).all())
+
+    def _segment_free_scalar(self, ax: float, az: float, bx: float, bz: float, n: int) -> bool | None:
+        """:meth:`segment_free` of ``n`` points in Python floats (bit-identical to ``np.linspace``:
+        ``t_i = i * (1 / (n - 1))``, ``t_{n-1} = 1``); ``None`` for non-finite ends (array path)."""
+        if not (math.isfinite(ax) and math.isfinite(az) and math.isfinite(bx) and math.isfinite(bz)):
+            return None
+        dx, dz = bx - ax, bz - az
+        ox, oz = self.origin_xz
+        cell = self.cell_m
+        rows, cols = self.walkable.shape
+        walk = self.walkable
+        step = 1.0 / (n - 1)
+        last = n - 1
+        for i in range(n):
+            t = 1.0 if i == last else i * step
+            r = math.floor((az + t * dz - oz) / cell)
+            c = math.floor((ax + t * dx - ox) / cell)
+            if not (0 <= r < rows and 0 <= c < cols and walk[r, c]):
+                return False
+        return True
 
     def segments_free(self, a, bs: np.ndarray) -> np.ndarray:
         """(m,) bool: whether each straight segment ``a → bs[i]`` stays on walkable cells."""
