@@ -98,6 +98,12 @@ class RayCaster:
         t = np.where(prim >= 0, t, np.float32(np.inf))
         return t, prim, r["u"], r["v"], r["Ng"]
 
+    def _run_prim(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """Face ids (-1 on miss) only: the same first-hit query as :meth:`_run` without copying out
+        distances, barycentrics and normals (images that need neither depth nor interpolation)."""
+        return self._scene.run(np.require(origins, np.float32, ["C", "W"]),
+                               np.require(directions, np.float32, ["C", "W"]))
+
     def cast(self, origins, directions, max_dist=None, *, with_normals: bool = False):
         """Rays (N,3) -> distances (N,) float32 (inf on miss; in units of |direction|),
         face ids (N,) int32 (-1 on miss), barycentrics u, v; plus geometric normals if asked."""
@@ -209,6 +215,8 @@ class Renderer:
         rgb = np.empty((n, 3), np.uint8)
         dep = np.empty(n, np.float32) if depth else None
         scene_run = self.caster._run
+        # face-coloured meshes without depth need the face ids only (the same pixels as shade())
+        prim_only = dep is None and not self._vertex_mode and not self._textured
 
         def work(sl: slice) -> None:
             d = flat_dirs[sl]
@@ -222,6 +230,10 @@ class Renderer:
             np.multiply(x, s_, out=tmp)
             wd[:, 2] -= tmp
             orig[:] = o
+            if prim_only:
+                idx = self.caster._run_prim(orig, wd)
+                np.take(self._face_rgb, np.where(idx >= 0, idx, self.mesh.n_faces), axis=0, out=rgb[sl])
+                return
             t, prim, u, v, _ = scene_run(orig, wd, None)
             self.shade(prim, u, v, rgb[sl])
             if dep is not None:
