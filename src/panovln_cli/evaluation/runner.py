@@ -25,14 +25,35 @@ from ..rundir import make_record
 EMPTY_FRAME = np.zeros((0, 0, 3), dtype=np.uint8)  # observation of policies that do not look
 
 
-class SimFrameHistory:
-    """FrameHistory over recorded poses: frame ``i`` is rendered on first use, the last few cached."""
+POSE_CACHE_BYTES = 64 << 20  # rendered frames kept per episode by pose (~190 ERPs of 480x240)
 
-    def __init__(self, render: Callable[[Any], np.ndarray], states: list, cache_size: int = 16):
+
+def pose_key(state: Any) -> tuple[bytes, bytes] | None:
+    """What a frame depends on besides the scene and the render settings: the exact position and
+    rotation (``None`` for states without them: no memo)."""
+    pos, rot = getattr(state, "position", None), getattr(state, "rotation", None)
+    if pos is None or rot is None:
+        return None
+    return np.asarray(pos, np.float64).tobytes(), np.asarray(rot, np.float64).tobytes()
+
+
+class SimFrameHistory:
+    """FrameHistory over recorded poses: frame ``i`` is rendered on first use, the last few cached.
+
+    Rendering is deterministic in the pose, so frames are also memoised by exact pose
+    (:func:`pose_key`, up to ``pose_cache_bytes``): an agent that turns back, stops, or is stuck
+    against a wall revisits poses, and the current frame of one call is a history frame of the next;
+    no pose of the episode is rendered twice while its frame is kept."""
+
+    def __init__(self, render: Callable[[Any], np.ndarray], states: list, cache_size: int = 16,
+                 pose_cache_bytes: int = POSE_CACHE_BYTES):
         self._render = render
         self._states = states  # shared with the runner: grows as the agent moves
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
         self.cache_size = max(int(cache_size), 1)
+        self._poses: OrderedDict[tuple[bytes, bytes], np.ndarray] = OrderedDict()
+        self._pose_bytes = 0
+        self.pose_cache_bytes = int(pose_cache_bytes)
         self.renders = 0
 
     def __len__(self) -> int:
@@ -44,6 +65,20 @@ class SimFrameHistory:
         while len(self._cache) > self.cache_size:
             self._cache.popitem(last=False)
 
+    def _by_pose(self, state: Any) -> np.ndarray:
+        key = pose_key(state)
+        if key is not None and key in self._poses:
+            self._poses.move_to_end(key)
+            return self._poses[key]
+        frame = self._render(state)
+        self.renders += 1
+        if key is not None and self.pose_cache_bytes > 0:
+            self._poses[key] = frame
+            self._pose_bytes += frame.nbytes
+            while self._pose_bytes > self.pose_cache_bytes and len(self._poses) > 1:
+                self._pose_bytes -= self._poses.popitem(last=False)[1].nbytes
+        return frame
+
     def frame(self, index: int) -> np.ndarray:
         n = len(self._states)
         if index < 0:
@@ -53,8 +88,7 @@ class SimFrameHistory:
         if index in self._cache:
             self._cache.move_to_end(index)
             return self._cache[index]
-        frame = self._render(self._states[index])
-        self.renders += 1
+        frame = self._by_pose(self._states[index])
         self.put(index, frame)
         return frame
 
