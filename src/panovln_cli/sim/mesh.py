@@ -219,10 +219,13 @@ class MeshSimulator:
 
     @staticmethod
     def _free_fraction(g: NavGrid, p: np.ndarray, d: np.ndarray, iters: int = 12) -> float:
+        """Largest ``t`` (bisection) with ``p → p + t·d`` free; the ends in plain floats (the same
+        arithmetic as ``p + mid * d`` on arrays)."""
+        px, pz, dx, dz = float(p[0]), float(p[2]), float(d[0]), float(d[2])
         lo, hi = 0.0, 1.0
         for _ in range(iters):
             mid = 0.5 * (lo + hi)
-            if g.segment_free(p, p + mid * d):
+            if g.segment_free_xz(px, pz, px + mid * dx, pz + mid * dz):
                 lo = mid
             else:
                 hi = mid

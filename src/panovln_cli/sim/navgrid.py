@@ -263,27 +263,30 @@ class NavGrid:
     # ------------------------------------------------------------------ segments and paths
     def segment_free(self, a, b, step: float | None = None) -> bool:
         """Whether ``n`` evenly spaced points of ``a → b`` (``step`` apart at most, half a cell by
-        default) all lie on walkable cells. Short segments (every agent step and collision
-        bisection) are tested point by point in plain floats with the same arithmetic as the
-        array path (``np.linspace`` then ``walkable_points``), stopping at the first blocked point."""
+        default) all lie on walkable cells (:meth:`segment_free_xz` of the XZ coordinates)."""
         a = np.asarray(a, float)
         b = np.asarray(b, float)
-        length = math.hypot(b[0] - a[0], b[2] - a[2])
-        n = max(2, math.ceil(length / (step or self.cell_m / 2)) + 1)
+        return self.segment_free_xz(float(a[0]), float(a[2]), float(b[0]), float(b[2]), step)
+
+    def segment_free_xz(self, ax: float, az: float, bx: float, bz: float, step: float | None = None) -> bool:
+        """:meth:`segment_free` of plain floats. Short segments (every agent step and collision
+        bisection) are tested point by point with the same arithmetic as the array path
+        (``np.linspace`` then ``walkable_points``), stopping at the first blocked point."""
+        dx, dz = bx - ax, bz - az
+        n = max(2, math.ceil(math.hypot(dx, dz) / (step or self.cell_m / 2)) + 1)
         if n <= SCALAR_SEGMENT_POINTS:
-            free = self._segment_free_scalar(float(a[0]), float(a[2]), float(b[0]), float(b[2]), n)
+            free = self._segment_free_scalar(ax, az, dx, dz, n)
             if free is not None:
                 return free
         t = np.linspace(0.0, 1.0, n)
-        pts = np.stack([a[0] + t * (b[0] - a[0]), a[2] + t * (b[2] - a[2])], axis=1)
+        pts = np.stack([ax + t * dx, az + t * dz], axis=1)
         return bool(self.walkable_points(pts).all())
 
-    def _segment_free_scalar(self, ax: float, az: float, bx: float, bz: float, n: int) -> bool | None:
-        """:meth:`segment_free` of ``n`` points in Python floats (bit-identical to ``np.linspace``:
-        ``t_i = i * (1 / (n - 1))``, ``t_{n-1} = 1``); ``None`` for non-finite ends (array path)."""
-        if not (math.isfinite(ax) and math.isfinite(az) and math.isfinite(bx) and math.isfinite(bz)):
+    def _segment_free_scalar(self, ax: float, az: float, dx: float, dz: float, n: int) -> bool | None:
+        """``n`` points of ``a → a + d`` in Python floats (bit-identical to ``np.linspace``:
+        ``t_i = i * (1 / (n - 1))``, ``t_{n-1} = 1``); ``None`` for non-finite input (array path)."""
+        if not (math.isfinite(ax) and math.isfinite(az) and math.isfinite(dx) and math.isfinite(dz)):
             return None
-        dx, dz = bx - ax, bz - az
         ox, oz = self.origin_xz
         cell = self.cell_m
         rows, cols = self.walkable.shape
