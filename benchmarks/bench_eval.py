@@ -14,6 +14,7 @@ medians and their ratios, whether every batch size wrote the same actions as bat
 
     python benchmarks/bench_eval.py [--episodes N] [--height H] [--skip-workers]
     python benchmarks/bench_eval.py --policy-batch 2,4,8,16 [--episodes 16] [--repeat 2] [--skip-forward]
+        [--set eval.workers=1]
 
 The numbers depend on the machine's load; the load average is printed with them.
 """
@@ -82,6 +83,7 @@ def policy_batch(args) -> int:
     common = ["cge.strategy=cge", "eval.fsync=false", f"bench.episodes={args.episodes or 8}"]
     if args.data:
         common.append(f"bench.synthetic_dir={args.data}")
+    common += args.set
     base = ["policy.name=panovln", f"policy.checkpoint={args.checkpoint}", *common]
     tmp = Path(tempfile.mkdtemp(prefix="bench-eval-batch-"))
     print(f"cores: {os.cpu_count()}  load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
@@ -131,6 +133,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-forward", action="store_true", help="--policy-batch: skip the rows without a model")
     ap.add_argument("--checkpoint", default="checkpoints/tiny-synthetic")
     ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions (--policy-batch)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="--policy-batch: config override for every row, e.g. eval.workers=1 (base/cpu runs 2 "
+                         "workers, so K episodes are split over two processes of K/2 in flight)")
     args = ap.parse_args(argv)
     if args.policy_batch is not None:
         return policy_batch(args)
