@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from eval_fakes import PlaneSim, episodes, patch_evaluation
+from eval_fakes import PlaneSim, episodes, make_episode, patch_evaluation
 
 from panovln_cli.cge import CGE, RandomK
 from panovln_cli.config import load_config
@@ -156,3 +156,51 @@ def test_batched_evaluate_resumes_and_shards_like_unbatched(fake, tiny_policy, t
         ev.evaluate(load_config("base/cpu", [*over, "eval.batch=3"]), tmp_path / "ranks",
                     environ={"RANK": str(rank), "WORLD_SIZE": "2"})
     assert_same_records(read_records(tmp_path / "one"), read_records(tmp_path / "ranks"))
+
+
+def _walled_room_sim(cfg):
+    """A 6 m room with coloured walls and a wall in the middle (agents collide, slide, get stuck)."""
+    pytest.importorskip("embreex")
+    import trimesh
+
+    from panovln_cli.sim.mesh import MeshSimulator
+    from panovln_cli.sim.scene import from_trimesh
+
+    def box(ext, c, col):
+        b = trimesh.creation.box(extents=ext)
+        b.apply_translation(c)
+        b.visual.face_colors = [*col, 255]
+        return b
+
+    parts = [box([6.2, 0.1, 6.2], [0, -0.05, 0], (120, 100, 80)), box([6.2, 0.1, 6.2], [0, 2.55, 0], (250, 250, 250)),
+             box([6.2, 2.5, 0.1], [0, 1.25, -3.05], (200, 60, 60)), box([6.2, 2.5, 0.1], [0, 1.25, 3.05], (60, 200, 60)),
+             box([0.1, 2.5, 6.0], [-3.05, 1.25, 0], (60, 60, 200)), box([0.1, 2.5, 6.0], [3.05, 1.25, 0], (200, 200, 60)),
+             box([0.1, 2.5, 3.5], [0.8, 1.25, -1.3], (160, 160, 160))]
+    sim = MeshSimulator(cfg.sim)
+    sim.load_mesh(from_trimesh(trimesh.Scene(parts)), "room")
+    return sim
+
+
+def test_tiny_policy_on_the_mesh_sim_batched_and_memoised_equals_rendering_every_frame(tiny_policy, monkeypatch):
+    """On the embedded simulator: frames memoised by pose (and batched) give the records of rendering
+    every requested frame one episode at a time (the reference), with fewer renders."""
+    from panovln_cli.evaluation import runner as runner_mod
+
+    cfg = _cfg("eval.max_steps=30")
+    eps = []
+    for i in range(4):
+        ep = make_episode(i, scene="room", start=(-1.5 + 0.6 * i, 0.0, 1.0 + 0.3 * i),
+                          goal=(2.0, 0.0, -2.0 + 0.5 * i), heading=0.7 * i)
+        eps.append(ep)
+    monkeypatch.setattr(runner_mod, "POSE_CACHE_BYTES", 0)  # the reference: every requested frame rendered
+    ref = collect(EpisodeRunner(_walled_room_sim(cfg), tiny_policy, CGE(1.2, 4), cfg), eps, 1)
+    monkeypatch.undo()
+    one = collect(EpisodeRunner(_walled_room_sim(cfg), tiny_policy, CGE(1.2, 4), cfg), eps, 1)
+    many = collect(EpisodeRunner(_walled_room_sim(cfg), tiny_policy, CGE(1.2, 4), cfg), eps, 3)
+    assert sum(r["renders"] for r in one.values()) < sum(r["renders"] for r in ref.values())
+    assert sum(r["collisions"] for r in ref.values()) > 0
+    for k in ref:  # one episode at a time: bit-identical frames, so bit-identical records
+        one[k]["renders"] = many[k]["renders"] = ref[k]["renders"]
+        assert strip(one[k]) == strip(ref[k]), k
+        assert [p["uncertainty"] for p in one[k]["plans"]] == [p["uncertainty"] for p in ref[k]["plans"]], k
+    assert_same_records(ref, many)

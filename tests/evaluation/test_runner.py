@@ -168,3 +168,38 @@ def test_panoramas_are_rendered_at_the_size_the_policy_declares():
     plain = LookingPolicy()  # declares nothing: sim.erp_height
     EpisodeRunner(PlaneSim(), plain, CGE(), c).run(make_episode(3))
     assert all(shape == (8, 16, 3) for shape, _ in plain.seen)
+
+
+def test_frame_history_renders_each_pose_once():
+    from panovln_cli.sim.base import AgentState
+
+    rendered = []
+
+    def render(s):
+        rendered.append(s)
+        return np.full((2, 4, 3), len(rendered), np.uint8)
+
+    a, b = AgentState.from_heading([0.0, 0, 0], 0.0), AgentState.from_heading([0.25, 0, 0], 0.0)
+    a2 = AgentState(a.position.copy(), a.rotation.copy())  # the same pose again (stuck, turned back, stop)
+    states = [a, b, a2, b]
+    h = SimFrameHistory(render, states, cache_size=1)
+    frames = [h.frame(i) for i in (0, 1, 2, 3, 0)]
+    assert rendered == [a, b] and h.renders == 2
+    assert frames[2] is frames[0] and frames[3] is frames[1] and frames[4] is frames[0]
+    # a pose differing in the last bit of a coordinate is rendered
+    states.append(AgentState.from_heading([np.nextafter(0.0, 1.0), 0, 0], 0.0))
+    h.frame(4)
+    assert h.renders == 3
+    # the memo is bounded by bytes (oldest first), and 0 turns it off
+    small = SimFrameHistory(render, states, cache_size=1, pose_cache_bytes=24)
+    for i in (0, 1, 0):
+        small.frame(i)
+    assert small.renders == 3
+    off = SimFrameHistory(render, states, cache_size=1, pose_cache_bytes=0)
+    for i in (0, 2, 0):
+        off.frame(i)
+    assert off.renders == 3
+    # states without a pose (fakes) fall back to the index cache
+    ints = SimFrameHistory(lambda s: np.zeros((1, 1, 3), np.uint8), [1, 1], cache_size=1)
+    ints.frame(0), ints.frame(1)
+    assert ints.renders == 2

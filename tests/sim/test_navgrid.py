@@ -148,3 +148,61 @@ def test_each_floor_level_gets_its_own_grid():
     assert sim.geodesic_distance([1, 3.0, 1], [-1, 3.0, 1]) == pytest.approx(2.0, rel=3e-3)
     sim.reset([0, 3.0, 0], [0, 0, 0, 1])
     assert sim.navgrid.floor_y == pytest.approx(3.0, abs=1e-3) and len(sim.mesh_stats()["grids"]) == 2
+
+
+def _segment_free_reference(g, a, b, step=None):
+    """The array formulation: ``n`` points by ``np.linspace``, all on walkable cells."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    n = max(2, math.ceil(math.hypot(b[0] - a[0], b[2] - a[2]) / (step or g.cell_m / 2)) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    pts = np.stack([a[0] + t * (b[0] - a[0]), a[2] + t * (b[2] - a[2])], axis=1)
+    return bool(g.walkable_points(pts).all())
+
+
+def test_segment_free_equals_the_array_formulation(wall_sim):
+    """Short segments are tested in plain floats: the same answers as the array path, on random
+    segments of every length (many blocked, some leaving the grid) and on grazing ones."""
+    g = wall_sim.navgrid
+    rng = np.random.default_rng(3)
+    lo = np.array([g.origin_xz[0], 0, g.origin_xz[1]])
+    hi = lo + [g.shape[1] * g.cell_m, 0, g.shape[0] * g.cell_m]
+    blocked = 0
+    for k in range(4000):
+        a = wall_sim.sample_navigable_point(rng) if k % 2 else rng.uniform(lo - 0.3, hi + 0.3)
+        h = rng.uniform(-math.pi, math.pi)
+        length = (0.25, 0.0, 1e-7, rng.uniform(0, 0.5), rng.uniform(0, 4.0))[k % 5]
+        b = a + np.array([-math.sin(h), 0, -math.cos(h)]) * length
+        ref = _segment_free_reference(g, a, b)
+        assert g.segment_free(a, b) is ref, (a, b)
+        assert g.segment_free(a, b, step=0.013) is _segment_free_reference(g, a, b, step=0.013)
+        blocked += not ref
+    assert 500 < blocked < 3500
+    # along a cell boundary, where floor() of a rounding error decides
+    x = g.origin_xz[0] + 40 * g.cell_m
+    for z0 in np.linspace(-4, 4, 50):
+        a, b = np.array([x, 0, z0]), np.array([x + 0.1, 0, z0 + 0.3])
+        assert g.segment_free(a, b) is _segment_free_reference(g, a, b)
+
+
+def test_forward_moves_equal_the_array_bisection(wall_sim):
+    """try_move's collision bisection in plain floats stops where the array one did."""
+    from panovln_cli.sim.mesh import MeshSimulator
+
+    g = wall_sim.navgrid
+
+    def reference(p, d, iters=12):
+        lo_, hi_ = 0.0, 1.0
+        for _ in range(iters):
+            mid = 0.5 * (lo_ + hi_)
+            if _segment_free_reference(g, p, p + mid * d):
+                lo_ = mid
+            else:
+                hi_ = mid
+        return lo_
+
+    rng = np.random.default_rng(4)
+    for _ in range(500):
+        p = wall_sim.sample_navigable_point(rng)
+        h = rng.uniform(-math.pi, math.pi)
+        d = np.array([-math.sin(h), 0, -math.cos(h)]) * rng.uniform(0.05, 3.0)
+        assert MeshSimulator._free_fraction(g, p, d) == reference(p, d)

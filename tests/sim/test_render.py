@@ -164,3 +164,44 @@ def test_cosine_sampling_matches_full_sampling_near_the_equator(cube_sim):
     sim = make_sim(cube_room(), erp_sampling="cosine")
     sim.reset([0, 0, 0], [0, 0, 0, 1])
     assert sim.render_erp(H).rgb.shape == (H, W, 3)
+
+
+def _reference_erp(sim, pos, heading, h):
+    """The image of the general path: every hit's distance, barycentrics and face through shade()."""
+    from panovln_cli.erp import erp_ray_directions
+
+    r = sim._scene.renderer
+    a = erp_ray_directions(2 * h, h).reshape(-1, 3)  # agent frame, float32
+    c, s = math.cos(heading), math.sin(heading)  # yaw_matrix(heading) @ a, as the renderer rounds it
+    d = np.stack([a[:, 0] * c + a[:, 2] * s, a[:, 1], a[:, 2] * c - a[:, 0] * s], axis=1)
+    cam = np.asarray(pos, np.float64) + [0, sim.cfg.camera_height_m, 0]
+    t, prim, u, v = sim._scene.caster.cast(np.broadcast_to(cam, d.shape), d)
+    rgb = np.empty((len(prim), 3), np.uint8)
+    r.shade(prim, u, v, rgb)
+    return rgb.reshape(h, 2 * h, 3), t.reshape(h, 2 * h)
+
+
+@pytest.mark.parametrize("threads", [1, 3])
+def test_face_id_only_images_equal_the_shaded_path(threads):
+    """Images without depth of face-coloured meshes come from face ids alone: the same pixels as
+    with depth and as the general cast + shade path, misses included."""
+    sim = make_sim(cube_room(), threads=threads)
+    rng = np.random.default_rng(5)
+    for pos, heading in [([0, 0, 0], 0.0), ([1.3, 0, -0.7], 2.1), ([-4.9, 0, 4.9], -1.0)] + [
+            ([rng.uniform(-4, 4), 0, rng.uniform(-4, 4)], rng.uniform(-math.pi, math.pi)) for _ in range(3)]:
+        for h in (H, 17):
+            no_depth = sim.render_erp_at(pos, heading, h, depth=False)
+            with_depth = sim.render_erp_at(pos, heading, h, depth=True)
+            assert no_depth.depth is None
+            assert np.array_equal(no_depth.rgb, with_depth.rgb)
+            rgb, t = _reference_erp(sim, pos, heading, h)
+            assert np.array_equal(no_depth.rgb, rgb)
+            assert np.array_equal(with_depth.depth, t)
+    sim.set_state(AgentState.from_heading([0, 0, 0], 0.4))
+    assert np.array_equal(sim.render_perspective(90, 40, 30, depth=False).rgb,
+                          sim.render_perspective(90, 40, 30, depth=True).rgb)
+    # looking out of an open box: misses are the background either way
+    out = make_sim(scene_mesh([box([1, 1, 1], [0, 0.5, -3])]))
+    a = out.render_erp_at([0, 0, 0], 0.0, 24, depth=False).rgb
+    assert np.array_equal(a, out.render_erp_at([0, 0, 0], 0.0, 24, depth=True).rgb)
+    assert np.array_equal(a, _reference_erp(out, [0, 0, 0], 0.0, 24)[0]) and (a == BACKGROUND).all(axis=-1).any()

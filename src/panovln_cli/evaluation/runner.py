@@ -46,14 +46,14 @@ class SimFrameHistory:
     no pose of the episode is rendered twice while its frame is kept."""
 
     def __init__(self, render: Callable[[Any], np.ndarray], states: list, cache_size: int = 16,
-                 pose_cache_bytes: int = POSE_CACHE_BYTES):
+                 pose_cache_bytes: int | None = None):
         self._render = render
         self._states = states  # shared with the runner: grows as the agent moves
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
         self.cache_size = max(int(cache_size), 1)
         self._poses: OrderedDict[tuple[bytes, bytes], np.ndarray] = OrderedDict()
         self._pose_bytes = 0
-        self.pose_cache_bytes = int(pose_cache_bytes)
+        self.pose_cache_bytes = int(POSE_CACHE_BYTES if pose_cache_bytes is None else pose_cache_bytes)
         self.renders = 0
 
     def __len__(self) -> int:

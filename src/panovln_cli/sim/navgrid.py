@@ -274,19 +274,15 @@ class NavGrid:
         (``np.linspace`` then ``walkable_points``), stopping at the first blocked point."""
         dx, dz = bx - ax, bz - az
         n = max(2, math.ceil(math.hypot(dx, dz) / (step or self.cell_m / 2)) + 1)
-        if n <= SCALAR_SEGMENT_POINTS:
-            free = self._segment_free_scalar(ax, az, dx, dz, n)
-            if free is not None:
-                return free
+        if n <= SCALAR_SEGMENT_POINTS:  # (non-finite ends raised above, as they always did)
+            return self._segment_free_scalar(ax, az, dx, dz, n)
         t = np.linspace(0.0, 1.0, n)
         pts = np.stack([ax + t * dx, az + t * dz], axis=1)
         return bool(self.walkable_points(pts).all())
 
-    def _segment_free_scalar(self, ax: float, az: float, dx: float, dz: float, n: int) -> bool | None:
+    def _segment_free_scalar(self, ax: float, az: float, dx: float, dz: float, n: int) -> bool:
         """``n`` points of ``a → a + d`` in Python floats (bit-identical to ``np.linspace``:
-        ``t_i = i * (1 / (n - 1))``, ``t_{n-1} = 1``); ``None`` for non-finite input (array path)."""
-        if not (math.isfinite(ax) and math.isfinite(az) and math.isfinite(dx) and math.isfinite(dz)):
-            return None
+        ``t_i = i * (1 / (n - 1))``, ``t_{n-1} = 1``)."""
         ox, oz = self.origin_xz
         cell = self.cell_m
         rows, cols = self.walkable.shape
