@@ -2,7 +2,8 @@
 
 Poses are recorded at every step; observations are rendered only where they are used (the current
 frame at each replan when the policy looks at it, history frames when the policy samples them
-through :class:`SimFrameHistory`). With ``eval.render_on_demand: false`` the observation is
+through :class:`SimFrameHistory`, which also memoises frames by exact pose (64 MB per episode): a pose of an
+episode is rendered once while its frame is kept). With ``eval.render_on_demand: false`` the observation is
 rendered after every step instead (what a habitat-lab style environment does), for comparison.
 """
 
