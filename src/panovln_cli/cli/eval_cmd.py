@@ -58,7 +58,7 @@ def default_policy_overrides(config, overrides, extra) -> tuple[list[str], str |
             "synthetic houses, see its README.md; --policy oracle|random|forward for the reference policies)")
     return ["policy.name=oracle"], ("no --policy or --checkpoint given: evaluating the 'oracle' reference policy "
                                     "(use --checkpoint DIR for a PanoVLN model, e.g. the tiny CPU one in "
-                                    "checkpoints/tiny-synthetic of the source tree)")
+                                    "checkpoints/tiny-synthetic-depth of the source tree)")
 
 
 @click.command("eval")

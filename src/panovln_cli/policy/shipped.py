@@ -1,12 +1,14 @@
-"""The trained checkpoint ``panovln eval`` uses when no policy is chosen: the tiny CPU policy of the
-source tree (``commands/train_tiny.sh``), looked up relative to the working directory, then next to
-this source tree (editable installs)."""
+"""The trained checkpoint ``panovln eval`` uses when no policy is chosen: the tiny CPU navigator of the
+source tree (``checkpoints/tiny-synthetic-depth``, ``commands/train_navigator.sh``; it reads the
+simulator's depth, so it is for simulators, not robots), looked up relative to the working directory,
+then next to this source tree (editable installs). ``checkpoints/tiny-synthetic`` (RGB only,
+``commands/train_tiny.sh``) is the small policy the robot server tests and benchmarks serve."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-SHIPPED_CHECKPOINT = "checkpoints/tiny-synthetic"
+SHIPPED_CHECKPOINT = "checkpoints/tiny-synthetic-depth"
 DEFAULT_CHECKPOINTS: tuple[str, ...] = (SHIPPED_CHECKPOINT,
                                         str(Path(__file__).resolve().parents[3] / SHIPPED_CHECKPOINT))
 

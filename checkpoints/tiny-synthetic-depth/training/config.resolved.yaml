@@ -131,7 +131,7 @@ data:
   turn_min_actions: 2
   termination_window: 3
   random_samples_per_episode: 4
-eval: {success_distance_m: 3.0, max_steps: 500, workers: 1, batch: 8, dtw: exact, render_on_demand: true,
+eval: {success_distance_m: 3.0, max_steps: 500, workers: 2, batch: 8, dtw: exact, render_on_demand: true,
   seed: 0, oracle_stop_radius_m: 0.5, forward_max_steps: null, history_cache_frames: 16, fsync: true,
   tracker: none, tracker_project: panovln, metrics_tolerance: 1.0e-06}
 robot: {host: 127.0.0.1, port: 8765, token_env: null, max_request_mb: 8.0, max_pixels: 8388608, max_frames_per_call: 32,
