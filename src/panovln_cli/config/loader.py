@@ -20,7 +20,7 @@ from ..errors import ConfigError
 from .schema import PanovlnConfig
 
 PRESET_SUFFIX = ".yaml"
-NON_PRESET_DIRS = ("prompts",)  # data files shipped beside the presets, not presets
+NON_PRESET_DIRS = ("prompts", "paper")  # data files shipped beside the presets, not presets
 
 
 def presets_root() -> Path:
@@ -93,6 +93,7 @@ def resolve_preset_path(ref: str, *, relative_to: Path | None = None) -> Path:
     if direct.is_file():
         return direct
     matches = [p for p in root.rglob(f"*{PRESET_SUFFIX}") if p.stem == Path(name).name
+               and p.relative_to(root).parts[0] not in NON_PRESET_DIRS
                and p.relative_to(root).with_suffix("").as_posix().endswith(name)]
     if len(matches) == 1:
         return matches[0]
