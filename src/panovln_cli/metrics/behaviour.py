@@ -1,37 +1,24 @@
 """How a navigator behaves, beyond the paper's metrics: intervals, stopping and collisions per run.
 
 :func:`behaviour_summary` takes a run's episode records (DESIGN §4.2) and returns SR and SPL with
-95% bootstrap intervals (episodes resampled with a fixed seed), the stop rate, stop precision
-(stops within the success distance / stops called) and stop recall (successes / episodes that came
-within the success distance at some point, i.e. OS), the median collisions per episode (records
-from the evaluation runner carry ``collisions``), mean steps and actions executed per policy call.
+95% bootstrap intervals (:func:`~.intervals.bootstrap_interval`: episodes resampled, seeded), the
+stop rate, stop precision (stops within the success distance / stops called) and stop recall
+(successes / episodes that came within the success distance at some point, i.e. OS), the median
+collisions per episode (records from the evaluation runner carry ``collisions``), mean steps and
+actions executed per policy call.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
-BOOTSTRAP_SAMPLES = 2000
-BOOTSTRAP_SEED = 0
-LEVEL = 0.95
+from .intervals import BOOTSTRAP_SAMPLES, BOOTSTRAP_SEED, LEVEL, bootstrap_interval
 
-
-def bootstrap_interval(values: Sequence[float], *, stat: Callable[[np.ndarray], float] = np.mean,
-                       samples: int = BOOTSTRAP_SAMPLES, seed: int = BOOTSTRAP_SEED,
-                       level: float = LEVEL) -> tuple[float, float]:
-    """Percentile bootstrap interval of ``stat`` over ``values`` (resampled with replacement)."""
-    x = np.asarray(values, dtype=np.float64)
-    if x.size == 0:
-        return float("nan"), float("nan")
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, x.size, size=(samples, x.size))
-    stats = np.array([stat(x[i]) for i in idx]) if stat is not np.mean else x[idx].mean(axis=1)
-    lo, hi = np.quantile(stats, [(1 - level) / 2, 1 - (1 - level) / 2])
-    return float(lo), float(hi)
+__all__ = ["BOOTSTRAP_SAMPLES", "BOOTSTRAP_SEED", "LEVEL", "Behaviour", "behaviour_summary", "bootstrap_interval"]
 
 
 @dataclass(frozen=True)
@@ -54,7 +41,8 @@ class Behaviour:
         return asdict(self)
 
 
-def behaviour_summary(records: Sequence[dict], success_distance: float = 3.0) -> Behaviour:
+def behaviour_summary(records: Sequence[dict], success_distance: float = 3.0, *,
+                      samples: int = BOOTSTRAP_SAMPLES, seed: int = BOOTSTRAP_SEED) -> Behaviour:
     if not records:
         raise ValueError("no episode records")
     sr = np.array([float(bool(r["success"])) for r in records])
@@ -62,8 +50,8 @@ def behaviour_summary(records: Sequence[dict], success_distance: float = 3.0) ->
     stopped = np.array([bool(r["stop_called"]) for r in records])
     near_end = np.array([float(r["ne"]) < success_distance for r in records])
     os_ = np.array([float(bool(r["os"])) for r in records])
-    sr_lo, sr_hi = bootstrap_interval(sr)
-    spl_lo, spl_hi = bootstrap_interval(spl)
+    sr_lo, sr_hi = bootstrap_interval(sr, samples=samples, seed=seed)
+    spl_lo, spl_hi = bootstrap_interval(spl, samples=samples, seed=seed)
     coll = [r["collisions"] for r in records if "collisions" in r]
     calls = sum(len(r.get("plans", [])) for r in records)
     steps = [len(r["actions"]) for r in records]

@@ -26,6 +26,9 @@ class RunCheck:
     row: RunRow
     mismatches: list[str] = field(default_factory=list)  # "episode 3: spl: recorded …, recomputed …"
     notes: list[str] = field(default_factory=list)
+    # per episode, in record order: the recomputed metrics plus episode_id, scene_id and instruction
+    # (what the bootstrap intervals and the paired comparison resample)
+    episodes: list[dict] = field(default_factory=list)
 
 
 def _run_config(run_dir: Path) -> dict:
@@ -102,7 +105,8 @@ def recompute_run(run: str | Path, *, dtw: DtwMethod | None = None, tolerance: f
     mets, bad, notes = [], [], []
     for rec in records:
         m = metrics_of_record(rec, success_distance=d_succ, dtw=method)
-        mets.append(m)
+        mets.append({"episode_id": str(rec["episode_id"]), "scene_id": rec.get("scene_id"),
+                     "instruction": rec.get("instruction"), **m})
         recorded = dict(rec)
         if method != run_dtw:  # nDTW/SDTW were recorded with the other method: nothing to compare
             recorded.pop("ndtw", None)
@@ -117,4 +121,4 @@ def recompute_run(run: str | Path, *, dtw: DtwMethod | None = None, tolerance: f
     elif path.is_dir():
         notes += _count_notes(run_dir, len(records))
     bench = str((cfg.get("bench") or {}).get("name", "synthetic"))
-    return RunCheck(RunRow(str(run), bench, strategy_label(cfg) if cfg else path.name, summary), bad, notes)
+    return RunCheck(RunRow(str(run), bench, strategy_label(cfg) if cfg else path.name, summary), bad, notes, mets)
