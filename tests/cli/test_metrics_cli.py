@@ -27,11 +27,15 @@ def test_json_reproduces_summary(runs, capsys):
     assert main(["metrics", a, b, "--format", "json"]) == 0
     cap = capsys.readouterr()
     obj = json.loads(cap.out)
-    assert list(obj) == ["runs"] and len(obj["runs"]) == 2
+    assert list(obj) == ["runs", "bootstrap"] and len(obj["runs"]) == 2  # DESIGN §4.5 plus the intervals
     for entry, run in zip(obj["runs"], runs):
-        assert tuple(entry) == SUMMARY_KEYS
-        assert entry == json.loads(Path(run, "summary.json").read_text())
+        assert tuple(entry)[:len(SUMMARY_KEYS)] == SUMMARY_KEYS
+        assert {k: entry[k] for k in SUMMARY_KEYS} == json.loads(Path(run, "summary.json").read_text())
+        assert set(entry) - set(SUMMARY_KEYS) == {"OS_ci", "SR_ci", "SPL_ci", "nDTW_ci", "SDTW_ci"}
     assert "warning" not in cap.err
+    assert main(["metrics", a, b, "--format", "json", "--no-ci"]) == 0  # exactly §4.5
+    obj = json.loads(capsys.readouterr().out)
+    assert list(obj) == ["runs"] and obj["runs"] == [json.loads(Path(r, "summary.json").read_text()) for r in runs]
 
 
 def test_formats(runs, capsys):

@@ -34,7 +34,7 @@ def test_oracle_random_forward_and_metrics(work, capsys):
     assert res["oracle"]["SR"] >= 98.0 and res["oracle"]["SPL"] >= 90.0
     assert res["random"]["SR"] < 50.0 and res["forward"]["SR"] < 50.0
     capsys.readouterr()
-    assert main(["metrics", *(str(d / p) for p in res), "--format", "json"]) == 0
+    assert main(["metrics", *(str(d / p) for p in res), "--format", "json", "--no-ci"]) == 0  # exactly §4.5
     cap = capsys.readouterr()
     assert json.loads(cap.out)["runs"] == list(res.values())
     assert "warning" not in cap.err

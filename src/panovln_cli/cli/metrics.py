@@ -8,6 +8,7 @@ from .common import config_options, load
 
 FORMATS = ("table", "md", "csv", "json", "latex")
 SUFFIX = {"table": "md", "md": "md", "csv": "csv", "json": "json", "latex": "tex"}
+RESAMPLES, SEED = 2000, 0  # metrics/intervals.py: BOOTSTRAP_SAMPLES, BOOTSTRAP_SEED (a test checks)
 
 
 def _write(out: str | None, fmt: str, text: str) -> None:
@@ -22,60 +23,87 @@ def _write(out: str | None, fmt: str, text: str) -> None:
 @click.command("metrics")
 @click.argument("paths", nargs=-1, required=True, type=click.Path())
 @click.option("--format", "fmt", type=click.Choice(FORMATS), default="table", show_default=True,
-              help="output format (json: DESIGN §4.5)")
+              help="output format (json: DESIGN §4.5, plus the keys below)")
 @click.option("--dtw", type=click.Choice(["exact", "fastdtw"]), default=None,
               help="DTW for nDTW/SDTW (default: the run's eval.dtw, exact)")
 @click.option("--realworld", is_flag=True, help="PATHS are robot TRIAL.jsonl logs (DESIGN §4.4)")
 @click.option("--strict", is_flag=True, help="exit 1 when recomputed metrics disagree with the run-time values")
 @click.option("--behaviour", is_flag=True,
-              help="also: SR/SPL with 95%% bootstrap intervals, stop rate/precision/recall, median collisions")
+              help="also: SR/SPL with 95% bootstrap intervals, stop rate/precision/recall, median collisions")
+@click.option("--ci/--no-ci", "ci", default=True, show_default=True,
+              help="95% bootstrap intervals of each run's OS/SR/SPL/nDTW/SDTW (json: \"SR_ci\": [lo, hi], …)")
+@click.option("--paired", is_flag=True,
+              help="A − B of OS/SR/SPL/nDTW/SDTW on the episode ids both runs hold, with a paired 95% bootstrap "
+                   "interval: the first RUN against each later one (json: \"paired\")")
+@click.option("--resamples", type=click.IntRange(min=1), default=RESAMPLES, show_default=True,
+              help="bootstrap resamples of the episodes")
+@click.option("--seed", type=click.IntRange(min=0), default=SEED, show_default=True, help="bootstrap seed")
+@click.option("--compare", "compare_table", metavar="TABLE",
+              help="show the runs next to the paper's table TABLE, for the columns both have: main, cge-ablation, "
+                   "geometry-encoder, sampling, data-composition, backbone; realworld-efficiency with --realworld "
+                   "(configs/paper/TABLE.yaml; json: \"compare\")")
+@click.option("--row", "paper_rows", multiple=True, metavar="ROW",
+              help="with --compare, once per RUN in order: the paper row (id or label) the RUN reproduces; only "
+                   "those rows are shown")
 @config_options()
-def metrics(paths, fmt, dtw, realworld, strict, behaviour, config, overrides, out) -> None:
+def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, resamples, seed, compare_table, paper_rows,
+            config, overrides, out) -> None:
     """Recompute NE/OS/SR/SPL/nDTW/SDTW of eval RUN directories from their records alone
-    (columns in the paper's order, runs side by side), or Time/Speed/Wait/Pauses/Calls/Latency of
-    robot trials with --realworld.
+    (columns in the paper's order, runs side by side), with 95% bootstrap intervals (episodes
+    resampled, seeded), or Time/Speed/Wait/Pauses/Calls/Latency of robot trials with --realworld.
+
+    --compare TABLE shows each RUN under the paper row it reproduces: the row named by its --row
+    (then only the named rows are shown), else the row whose label equals the RUN's strategy label
+    (e.g. 'Fixed: 6 actions'; every paper row is shown, runs without a row after them).
+    --paired: the first RUN minus each later RUN on the episodes both hold.
 
     --out DIR also writes the output to DIR/metrics.<md|csv|json|tex>; -c/--set eval.dtw=… and
     eval.metrics_tolerance=… set the DTW method and the tolerance of the check."""
-    from rich.markup import escape
-
-    from ..console import console, stdout, table
-    from ..errors import SimulatorError
-    from ..metrics import tables
-
-    if realworld and dtw is not None:
-        raise click.UsageError("--dtw applies to eval runs, not to --realworld trials")
+    _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows)
     loaded = load(config, overrides)
     cfg = loaded.config
-
     if realworld:
-        from ..metrics.realworld import load_trial, per_setting
-
-        trials = [load_trial(p) for p in paths]
-        for t in trials:
-            for w in t.warnings:
-                console.print(f"[yellow]warning:[/] {escape(f'{t.trial}: {w}')}", highlight=False, soft_wrap=True)
-        settings = per_setting(trials)
-        if fmt == "table":
-            for g in tables.trial_grids(trials, settings):
-                stdout.print(table(tables.TRIAL_TITLES[g.label_header], *tables.trial_display_rows(g)))
-            text = tables.render_trials(trials, settings, "md")
-        else:
-            text = tables.render_trials(trials, settings, fmt)
-            click.echo(text, nl=False)
-        _write(out, fmt, text)
+        _realworld(paths, fmt, compare_table, paper_rows, out)
         return
 
-    from ..metrics.recompute import dtw_choice, recompute_run
+    from ..metrics.intervals import Bootstrap
+    from ..metrics.recompute import dtw_choice
 
-    dtw = dtw_choice(loaded, dtw)
-    checks = [recompute_run(p, dtw=dtw, tolerance=cfg.eval.metrics_tolerance) for p in paths]
-    disagree = 0
+    checks = _recompute(paths, dtw_choice(loaded, dtw), cfg.eval.metrics_tolerance)
+    report = _report(checks, Bootstrap(resamples, seed), ci, paired, compare_table, paper_rows)
+    _emit(report, fmt, out)
+    if behaviour:
+        _print_behaviour(paths, cfg.eval.success_distance_m, resamples, seed)
+    disagree = sum(1 for c in checks if c.mismatches)
+    if strict and disagree:
+        from ..errors import SimulatorError
+
+        raise SimulatorError(f"{disagree} run(s) disagree with their run-time metrics",
+                             fix="see the warnings above; the records may have been edited")
+
+
+def _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows) -> None:
+    if realworld and dtw is not None:
+        raise click.UsageError("--dtw applies to eval runs, not to --realworld trials")
+    if realworld and paired:
+        raise click.UsageError("--paired compares eval runs episode by episode, not --realworld trials")
+    if paired and len(paths) < 2:
+        raise click.UsageError("--paired needs two runs or more: RUN_A RUN_B … (A − B for each later run)")
+    if paper_rows and not compare_table:
+        raise click.UsageError("--row names the paper row of a RUN: use it with --compare TABLE")
+
+
+def _recompute(paths, dtw, tolerance: float) -> list:
+    from rich.markup import escape
+
+    from ..console import console
+    from ..metrics.recompute import recompute_run
+
+    checks = [recompute_run(p, dtw=dtw, tolerance=tolerance) for p in paths]
     for c in checks:
         for n in c.notes:
             console.print(f"note: {c.row.run}: {n}", highlight=False, markup=False, soft_wrap=True)
         if c.mismatches:
-            disagree += 1
             shown = "; ".join(c.mismatches[:3])
             console.print(f"[yellow]warning:[/] {escape(c.row.run)}: {len(c.mismatches)} metric value(s) differ from "
                           f"the run-time values ({escape(shown)}{' …' if len(c.mismatches) > 3 else ''})",
@@ -84,23 +112,110 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, config, overrides, ou
             console.print(f"[yellow]{escape(c.row.run)}: {c.row.summary.invalid} episode(s) with a non-finite "
                           "distance[/]",
                           highlight=False, soft_wrap=True)
-    rows = [c.row for c in checks]
+    return checks
+
+
+def _report(checks, boot, ci: bool, paired: bool, compare_table: str | None, paper_rows):
+    from ..console import plain
+    from ..metrics.intervals import paired_comparison, run_intervals
+    from ..metrics.report import EvalReport
+
+    report = EvalReport([c.row for c in checks], boot,
+                        [run_intervals(c.episodes, boot) for c in checks] if ci else None)
+    if paired:
+        a = checks[0]
+        for b in checks[1:]:
+            p = paired_comparison(a.row.run, a.episodes, b.row.run, b.episodes, boot)
+            if p.dropped_a or p.dropped_b:
+                plain(f"note: paired {p.a} − {p.b} on their {p.episodes} shared episode(s); left out: {p.dropped_a} "
+                      f"of A's, {p.dropped_b} of B's")
+            report.paired.append(p)
+    if compare_table:
+        report.comparison = _comparison(compare_table, _our_rows(checks), paper_rows)
+    return report
+
+
+def _our_rows(checks) -> list:
+    from pathlib import PurePath
+
+    from ..metrics.compare import OurRow
+
+    names = [PurePath(c.row.run).name or c.row.run for c in checks]
+    if len(set(names)) < len(names):
+        names = [c.row.run for c in checks]
+    return [OurRow(n, c.row.run, c.row.bench, c.row.label, c.row.summary.to_json()) for n, c in zip(names, checks)]
+
+
+def _comparison(table_id: str, ours, paper_rows):
+    from ..metrics.compare import compare
+    from ..metrics.paper import load_table
+
+    return compare(load_table(table_id), ours, list(paper_rows) or None)
+
+
+def _emit(report, fmt: str, out: str | None) -> None:
+    from rich.markup import escape
+
+    from ..console import stdout, table
+    from ..metrics.report import display, render
+
     if fmt == "table":
-        cols, cells = tables.display_rows(tables.run_grid(rows, extras=tables.COMPACT_EXTRAS, short=True))
-        stdout.print(table("Navigation metrics (recomputed from the records)", cols, cells))
-        text = tables.render_runs(rows, "md")
+        for title, header, cells in display(report):
+            stdout.print(table(escape(title), header, cells))
+        text = render(report, "md")
     else:
-        text = tables.render_runs(rows, fmt)
+        text = render(report, fmt)
         click.echo(text, nl=False)
     _write(out, fmt, text)
-    if behaviour:
-        _print_behaviour(paths, cfg.eval.success_distance_m)
-    if strict and disagree:
-        raise SimulatorError(f"{disagree} run(s) disagree with their run-time metrics",
-                             fix="see the warnings above; the records may have been edited")
 
 
-def _print_behaviour(paths, success_distance: float) -> None:
+def _realworld(paths, fmt: str, compare_table: str | None, paper_rows, out: str | None) -> None:
+    from rich.markup import escape
+
+    from ..console import console, stdout, table
+    from ..metrics import tables
+    from ..metrics.realworld import load_trial, mean_of, per_setting
+
+    trials = [load_trial(p) for p in paths]
+    for t in trials:
+        for w in t.warnings:
+            console.print(f"[yellow]warning:[/] {escape(f'{t.trial}: {w}')}", highlight=False, soft_wrap=True)
+    settings = per_setting(trials)
+    comparison = None
+    if compare_table:
+        from ..metrics.compare import OurRow
+
+        ours = OurRow(f"our trials (mean of {len(trials)})", ", ".join(map(str, paths)), None, "", mean_of(trials))
+        comparison = _comparison(compare_table, [ours], paper_rows)
+    if fmt == "table":
+        for g in tables.trial_grids(trials, settings):
+            stdout.print(table(tables.TRIAL_TITLES[g.label_header], *tables.trial_display_rows(g)))
+        if comparison is not None:
+            from ..metrics.report import comparison_title
+
+            stdout.print(table(comparison_title(comparison), *tables.display_rows(comparison.grid())))
+    text = _trials_text(trials, settings, "md" if fmt == "table" else fmt, comparison)
+    if fmt != "table":
+        click.echo(text, nl=False)
+    _write(out, fmt, text)
+
+
+def _trials_text(trials, settings, fmt: str, comparison) -> str:
+    from ..metrics import tables
+
+    if comparison is None:
+        return tables.render_trials(trials, settings, fmt)
+    if fmt == "json":
+        from ..fileio import dumps
+        from ..metrics.realworld import realworld_json
+
+        return dumps({**realworld_json(trials), "compare": comparison.to_json()}, indent=2) + "\n"
+    from ..metrics.report import comparison_block
+
+    return tables.render_trials(trials, settings, fmt) + "\n" + comparison_block(comparison, fmt)
+
+
+def _print_behaviour(paths, success_distance: float, resamples: int, seed: int) -> None:
     from ..console import stdout, table
     from ..metrics.behaviour import behaviour_summary
     from ..rundir import read_records
@@ -109,7 +224,7 @@ def _print_behaviour(paths, success_distance: float) -> None:
             "median coll.", "steps", "exec/call"]
     rows = []
     for p in paths:
-        b = behaviour_summary(list(read_records(p).values()), success_distance)
+        b = behaviour_summary(list(read_records(p).values()), success_distance, samples=resamples, seed=seed)
         rows.append([str(p), str(b.episodes), f"{b.SR:.1f} [{b.SR_lo:.1f}, {b.SR_hi:.1f}]",
                      f"{b.SPL:.1f} [{b.SPL_lo:.1f}, {b.SPL_hi:.1f}]", f"{b.stop_rate:.0f}", f"{b.stop_precision:.0f}",
                      f"{b.stop_recall:.0f}", "-" if b.median_collisions is None else f"{b.median_collisions:.0f}",

@@ -54,6 +54,10 @@ def fmt(col: str, v: Any) -> str:
     """Paper style: metres with 2 decimals, percentages with 1, counts as integers."""
     if v is None:
         return "–"
+    if isinstance(v, str):  # a text cell (a paper row's source, a benchmark name)
+        return v
+    if isinstance(v, int) and not isinstance(v, bool):  # a count (episodes, a horizon)
+        return str(v)
     if isinstance(v, float) and not math.isfinite(v):
         return "inf" if v > 0 else "-inf"
     if col in ("episodes", "invalid", "Calls_n"):
@@ -104,16 +108,24 @@ def run_grid(rows: Sequence[RunRow], *, extras: bool | Sequence[str] = False, sh
     cols = base + [c for c in wanted if c not in base]
     if show_invalid and "invalid" not in cols:
         cols.append("invalid")
-    use_label = len(set(labels)) == len(rows) and len(rows) > 1
+    header, names = row_names(rows, short=short)
+    out = [[n] + [value_of(r.summary, c) for c in cols] for r, n in zip(rows, names)]
+    title = BENCH_TITLES.get(benches[0], benches[0]) if len(benches) == 1 else None
+    return Grid(cols, out, [(title, len(cols))] if title else None, header)
+
+
+def row_names(rows: Sequence[RunRow], *, short: bool = False) -> tuple[str, list[str]]:
+    """The first column of a runs table: ``("strategy", labels)`` when the runs' labels tell them
+    apart, else ``("run", paths)`` (``short``: folder names, when those are unique)."""
+    if len({r.label for r in rows}) == len(rows) > 1:
+        return "strategy", [r.label for r in rows]
     names = [r.run for r in rows]
     if short:
         from pathlib import PurePath
 
         base_names = [PurePath(n).name or n for n in names]
         names = base_names if len(set(base_names)) == len(base_names) else names
-    out = [[(r.label if use_label else n)] + [value_of(r.summary, c) for c in cols] for r, n in zip(rows, names)]
-    title = BENCH_TITLES.get(benches[0], benches[0]) if len(benches) == 1 else None
-    return Grid(cols, out, [(title, len(cols))] if title else None, "strategy" if use_label else "run")
+    return "run", names
 
 
 def _bare(col: str) -> str:
@@ -137,7 +149,7 @@ def render_csv(grid: Grid) -> str:
     return buf.getvalue()
 
 
-def _latex_escape(s: str) -> str:
+def latex_escape(s: str) -> str:
     for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"),
                  ("$", r"\$"), ("{", r"\{"), ("}", r"\}"), ("–", "--")):
         s = s.replace(a, b)
@@ -150,20 +162,20 @@ def render_latex(grid: Grid, *, caption: str | None = None) -> str:
         return r"$\downarrow$" if _bare(c) in LOWER_IS_BETTER else r"$\uparrow$"
     lines = [rf"\begin{{tabular}}{{@{{}}l*{{{n}}}{{c}}@{{}}}}", r"\toprule"]
     if grid.groups and any(t for t, _ in grid.groups):
-        head = [rf"\multirow{{2}}{{*}}{{{_latex_escape(grid.label_header.capitalize())}}}"]
+        head = [rf"\multirow{{2}}{{*}}{{{latex_escape(grid.label_header.capitalize())}}}"]
         rules, col = [], 2
         for title, span in grid.groups:
-            head.append(rf"\multicolumn{{{span}}}{{c}}{{{_latex_escape(title or '')}}}")
+            head.append(rf"\multicolumn{{{span}}}{{c}}{{{latex_escape(title or '')}}}")
             rules.append(rf"\cmidrule(lr){{{col}-{col + span - 1}}}")
             col += span
         lines += [" & ".join(head) + r" \\", "".join(rules)]
-        lines.append(" & ".join([""] + [f"{_latex_escape(_bare(c))}{arrow(c)}" for c in grid.columns]) + r" \\")
+        lines.append(" & ".join([""] + [f"{latex_escape(_bare(c))}{arrow(c)}" for c in grid.columns]) + r" \\")
     else:
-        lines.append(" & ".join([_latex_escape(grid.label_header.capitalize())]
-                                + [f"{_latex_escape(_bare(c))}{arrow(c)}" for c in grid.columns]) + r" \\")
+        lines.append(" & ".join([latex_escape(grid.label_header.capitalize())]
+                                + [f"{latex_escape(_bare(c))}{arrow(c)}" for c in grid.columns]) + r" \\")
     lines.append(r"\midrule")
     for r in grid.rows:
-        cells = [_latex_escape(str(r[0]))] + [_latex_escape(fmt(_bare(c), v)) for c, v in zip(grid.columns, r[1:])]
+        cells = [latex_escape(str(r[0]))] + [latex_escape(fmt(_bare(c), v)) for c, v in zip(grid.columns, r[1:])]
         lines.append(" & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
     if caption:
@@ -254,9 +266,10 @@ def render_latex_raw(grid: Grid) -> str:
     def arrow(c):
         return r"$\downarrow$" if c in LOWER_IS_BETTER else (r"$\uparrow$" if c in ("Speed", "SR") else "")
     lines = [rf"\begin{{tabular}}{{@{{}}l*{{{len(grid.columns)}}}{{c}}@{{}}}}", r"\toprule",
-             " & ".join([grid.label_header.capitalize()] + [c + arrow(c) for c in grid.columns]) + r" \\",
+             " & ".join([latex_escape(grid.label_header.capitalize())]
+                        + [latex_escape(c) + arrow(c) for c in grid.columns]) + r" \\",
              r"\midrule"]
-    lines += [" & ".join(_latex_escape(str(c)) for c in r) + r" \\" for r in grid.rows]
+    lines += [" & ".join(latex_escape(str(c)) for c in r) + r" \\" for r in grid.rows]
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"
 
