@@ -60,9 +60,17 @@ def _split(v: Any, ci: Interval | None) -> list[Any]:
     return [v, ci[0] if ci else None, ci[1] if ci else None]
 
 
+def _names(report: EvalReport, short: bool) -> tuple[str, list[str]]:
+    """The runs' names as the first block shows them (a comparison: the names of its rows)."""
+    if report.comparison is not None:
+        shown = {ln["run"]: ln["label"] for ln in report.comparison.lines if ln["source"] == "ours"}
+        return "run", [shown.get(r.run, r.run) for r in report.rows]
+    return row_names(report.rows, short=short)
+
+
 def interval_grid(report: EvalReport, *, text: bool, short: bool = False) -> Grid:
     """One row per run: its episodes and each metric with its interval (``text``: in one cell)."""
-    header, names = row_names(report.rows, short=short)
+    header, names = _names(report, short)
     ms = INTERVAL_METRICS
     cols = ["episodes"] + (list(ms) if text else [c for m in ms for c in (m, f"{m}_lo", f"{m}_hi")])
     out = []
@@ -76,7 +84,7 @@ def interval_grid(report: EvalReport, *, text: bool, short: bool = False) -> Gri
 
 def paired_grid(report: EvalReport, *, text: bool, short: bool = False) -> Grid:
     """One row per pair: A − B of each metric with its paired interval, and the episodes paired."""
-    _, names = row_names(report.rows, short=short)
+    _, names = _names(report, short)
     name = dict(zip((r.run for r in report.rows), names))
     ms = INTERVAL_METRICS
     if text:
