@@ -292,15 +292,8 @@ table_data_scale() {
   panovln replay --plot data-scale "${runs[@]}" --metric SR --out "$d/figure"
 }
 
-wait_for_port() {  # as commands/table_realworld.sh
-  for _ in $(seq 1 600); do
-    if (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; then return 0; fi
-    kill -0 "$2" 2>/dev/null || { echo "the policy server exited" >&2; return 1; }
-    sleep 0.5
-  done
-  echo "the policy server did not start listening on port $1" >&2
-  return 1
-}
+# shellcheck source=commands/_server.sh
+source "$(dirname "${BASH_SOURCE[0]}")/_server.sh"  # wait_for_port
 
 table_realworld_efficiency() {
   local t=realworld-efficiency d=$OUT/realworld-efficiency setting mode strat ep dir pid logs=() delay eps=()

@@ -37,15 +37,8 @@ table() {
   panovln metrics --realworld "${logs[@]}" --out "$OUT"
 }
 
-wait_for_port() {  # wait until something listens on 127.0.0.1:$1 (pid $2 must stay alive)
-  for _ in $(seq 1 600); do
-    if (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; then return 0; fi
-    kill -0 "$2" 2>/dev/null || { echo "the policy server exited" >&2; return 1; }
-    sleep 0.5
-  done
-  echo "the policy server did not start listening on port $1" >&2
-  return 1
-}
+# shellcheck source=commands/_server.sh
+source "$(dirname "${BASH_SOURCE[0]}")/_server.sh"  # wait_for_port
 
 case $mode in
   server)
