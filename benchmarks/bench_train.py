@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import time
+import types
 
 
 def main() -> None:
@@ -33,6 +35,8 @@ def main() -> None:
     from panovln_cli.training.api import build_policy, policy_loss, prepare_data
     from panovln_cli.training.collator import Collator
     from panovln_cli.training.distributed import DistInfo
+    from panovln_cli.policy.patch_embed import _linear_forward
+    from panovln_cli.training.loss import action_sequence_loss
     from panovln_cli.training.optim import make_optimizer
 
     cfg = load_config(a.preset, [f"train.frame_cache_dir={a.frames}", *a.overrides]).config
@@ -77,15 +81,34 @@ def main() -> None:
         opt.step()
         opt.zero_grad(set_to_none=True)
 
+    def reference_step(b):  # before the fast paths: Conv3d patch embedding, logits and HF loss everywhere
+        out = net(b)
+        res = action_sequence_loss(out.logits, b["labels"], b["action_positions"], horizon=b["horizon"])
+        res.loss.backward()
+        torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.train.max_grad_norm)
+        opt.step()
+        opt.zero_grad(set_to_none=True)
+
+    embeds = [m for m in net.modules() if getattr(m, "_panovln_linear", False)]
+
+    def use_conv(on: bool):
+        for m in embeds:
+            m.forward = types.MethodType(type(m).forward, m) if on else types.MethodType(_linear_forward, m)
+
     step(batches[0])  # warm-up
-    t = time.perf_counter()
-    cpu0 = time.process_time()
-    for b in batches[1:]:
-        step(b)
-    wall = time.perf_counter() - t
-    cpu = time.process_time() - cpu0
-    model_rate = a.steps * bs / wall
-    print(f"model: {model_rate:.2f} samples/s ({wall / a.steps:.2f} s/step wall, {cpu / a.steps:.2f} s/step CPU)")
+    times = {"fast": [], "reference": []}
+    for b in batches[1:]:  # interleaved, so machine load hits both alike
+        for name in ("fast", "reference"):
+            use_conv(name == "reference")
+            t = time.perf_counter()
+            (step if name == "fast" else reference_step)(b)
+            times[name].append(time.perf_counter() - t)
+    use_conv(False)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    model_rate = bs / med["fast"]
+    print(f"model: {model_rate:.2f} samples/s (median {med['fast']:.3f} s/step wall over {a.steps} steps)")
+    print(f"reference step (Conv3d patch embedding, full-sequence logits + HF loss): median {med['reference']:.3f} "
+          f"s/step; fast paths {med['reference'] / med['fast']:.2f}x faster in the same run")
     best = max(loader_rate.values()) if loader_rate else 0.0
     print(f"loader/model ratio: {best / model_rate:.1f}x (best loader {best:.1f} samples/s; target >= 3x)")
     load1 = os.getloadavg()[0]

@@ -73,3 +73,33 @@ def test_tiny_policy_trains_checkpoints_and_resumes(tmp_path):
     assert res.losses == full.losses[2:]
     for (n, a), (_, b) in zip(policy.network.state_dict().items(), resumed.network.state_dict().items()):
         assert torch.equal(a, b), n
+
+
+def test_policy_loss_on_kept_columns_equals_the_full_logits_loss_and_grads():
+    """policy_loss keeps logits only where they score a label; loss, stats and gradients equal the
+    loss on the full-sequence logits (with HF's next-token shift), on a padded batch of unequal lengths."""
+    from panovln_cli.training.loss import action_sequence_loss, scored_columns
+
+    cfg = _cfg()
+    torch.manual_seed(0)
+    net = PanoVLNPolicy.from_config(cfg).network
+    items = _items(3)
+    items[1]["instruction"] = "walk down the long corridor past the kitchen and the sofa, then stop at the door"
+    batch = Collator(net.backbone, cfg.policy)(items)
+    keep = scored_columns(batch["labels"])
+    assert 0 < len(keep) < batch["labels"].shape[1] - 1
+
+    loss, stats = policy_loss(net, batch)
+    loss.backward()
+    grads = {n: p.grad.clone() for n, p in net.named_parameters() if p.grad is not None}
+    net.zero_grad(set_to_none=True)
+    full = net(batch)
+    assert full.logits.shape[1] == batch["labels"].shape[1]
+    ref = action_sequence_loss(full.logits, batch["labels"], batch["action_positions"], horizon=batch["horizon"])
+    torch.testing.assert_close(loss, ref.loss, rtol=1e-5, atol=1e-6)
+    assert stats["first_acc"] == pytest.approx(float(ref.correct[:, 0].float().mean()))
+    ref.loss.backward()
+    assert grads
+    for n, p in net.named_parameters():
+        if n in grads:
+            torch.testing.assert_close(grads[n], p.grad, rtol=1e-4, atol=1e-6, msg=n)

@@ -185,6 +185,9 @@ class Backbone:
     """A loaded VLM + processor with the hooks the policy needs (per-image features, injection)."""
 
     def __init__(self, model, processor, spec: BackboneSpec, source: str):
+        from .patch_embed import linearise_patch_embeds
+
+        linearise_patch_embeds(model)
         self.model = model
         self.processor = processor
         self.spec = spec

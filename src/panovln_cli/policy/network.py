@@ -113,7 +113,9 @@ class PanoVLNModel(nn.Module):
         return out
 
     # ------------------------------------------------------------------ training
-    def forward(self, batch: dict[str, Any]):
+    def forward(self, batch: dict[str, Any], logits_to_keep=None):
+        """Teacher forcing. ``logits_to_keep`` (1-D column indices): logits only there and no HF loss
+        (what the training loss uses); default: logits everywhere plus HF's ``loss``."""
         dev = self.device
         feats = self.encode_batch(batch["pixel_values"].to(dev), batch["image_grid_thw"])
         grids = None
@@ -123,7 +125,9 @@ class PanoVLNModel(nn.Module):
         return self.vlm(
             input_ids=batch["input_ids"].to(dev), attention_mask=batch["attention_mask"].to(dev),
             mm_token_type_ids=batch["mm_token_type_ids"].to(dev), image_grid_thw=batch["image_grid_thw"].to(dev),
-            mm_encoder_outputs=self.backbone.encoder_outputs(feats), labels=batch["labels"].to(dev),
+            mm_encoder_outputs=self.backbone.encoder_outputs(feats),
+            **({"labels": batch["labels"].to(dev)} if logits_to_keep is None
+               else {"logits_to_keep": logits_to_keep.to(dev)}),
         )
 
 

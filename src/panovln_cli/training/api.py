@@ -13,7 +13,7 @@ from typing import Any
 
 from ..fileio import atomic_write_json
 from .distributed import DistInfo, barrier, init_distributed, shutdown
-from .loss import action_sequence_loss
+from .loss import action_sequence_loss, scored_columns
 
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]
@@ -59,11 +59,13 @@ def load_policy_weights(cfg: Any) -> Callable[[Any, Path], None]:
 def policy_loss(model: Any, batch: dict[str, Any], position_weights=None) -> tuple[Any, dict[str, float]]:
     """Eq. 1 on the network's teacher-forcing logits; stats: per-position, first-action and
     full-sequence accuracy (the first action is the one that must come from the inputs)."""
-    out = model(batch)
+    keep = scored_columns(batch["labels"])
+    out = model(batch, logits_to_keep=keep)
     logits = out.logits if hasattr(out, "logits") else out
-    labels = batch["labels"].to(logits.device)
-    pos = batch["action_positions"].to(logits.device)
-    res = action_sequence_loss(logits, labels, pos, horizon=batch.get("horizon"), position_weights=position_weights)
+    labels = batch["labels"][:, keep + 1].to(logits.device)
+    pos = batch["action_positions"][:, keep + 1].to(logits.device)
+    res = action_sequence_loss(logits, labels, pos, horizon=batch.get("horizon"), position_weights=position_weights,
+                               aligned=True)
     m = res.position_mask
     acc = (res.correct.sum() / m.sum().clamp(min=1)).detach()
     seq = (((res.correct | ~m).all(dim=1)).float().mean()).detach()

@@ -58,13 +58,22 @@ def decay_weights(horizon: int, gamma: float) -> list[float]:
     return [gamma ** i for i in range(int(horizon))]
 
 
+def scored_columns(labels):
+    """The sequence columns whose next-token logits score a label (1-D, sorted): the union over the
+    batch of ``i`` with ``labels[:, i + 1]`` labelled. Passed as ``logits_to_keep`` so the LM head
+    and its backward run on these columns only (the answer's ~H words instead of the whole prompt)."""
+    return (labels[:, 1:] != IGNORE_INDEX).any(dim=0).nonzero().squeeze(1)
+
+
 def action_sequence_loss(logits, labels, positions=None, horizon: int | None = None,
-                         position_weights=None) -> ActionLoss:
+                         position_weights=None, aligned: bool = False) -> ActionLoss:
     """Eq. 1 from full-sequence ``logits`` (B, L, V) and ``labels`` (B, L).
 
     ``positions`` (B, L) gives the action index 0..H-1 of each labelled token (-1 elsewhere);
     default: every labelled token is its own position. ``horizon`` fixes H (default: the
     largest position present + 1). Log-softmax is taken in float32 and only at labelled rows.
+    ``aligned=True``: ``logits[:, i]`` already scores ``labels[:, i]`` (logits kept only where they
+    score a label, :func:`scored_columns`), so no next-token shift is applied.
     """
     import torch
 
@@ -75,15 +84,15 @@ def action_sequence_loss(logits, labels, positions=None, horizon: int | None = N
     if positions.shape != labels.shape:
         raise ValueError("positions must have the shape of labels")
     b = labels.shape[0]
-    tgt = labels[:, 1:]
-    pos = positions[:, 1:]
+    tgt = labels if aligned else labels[:, 1:]
+    pos = positions if aligned else positions[:, 1:]
     sel = tgt != IGNORE_INDEX
     if (pos[sel] < 0).any():
         raise ValueError("a labelled token has no action position")
     h = int(horizon) if horizon is not None else (int(pos[sel].max()) + 1 if sel.any() else 1)
     if sel.any() and int(pos[sel].max()) >= h:
         raise ValueError(f"action position {int(pos[sel].max())} >= horizon {h}")
-    rows = logits[:, :-1][sel].float()  # (N, V): only the rows that score a label
+    rows = (logits if aligned else logits[:, :-1])[sel].float()  # (N, V): only the rows that score a label
     logp_all = torch.log_softmax(rows, dim=-1)
     tok = tgt[sel]
     tok_logp = logp_all.gather(1, tok.unsqueeze(1)).squeeze(1)
