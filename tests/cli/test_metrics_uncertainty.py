@@ -135,3 +135,20 @@ def test_paired_errors(tmp_path, capsys, runs):
     assert "--paired needs two runs or more" in capsys.readouterr().err
     assert main(["metrics", "--realworld", str(tmp_path / "t.jsonl"), "--paired"]) == 2
     assert "--paired compares eval runs" in capsys.readouterr().err
+
+
+def test_behaviour_follows_the_output_format(runs, capsys, tmp_path):
+    """--behaviour in json is a key of the one document; md/csv/latex append a table in that format."""
+    obj = metrics_json(capsys, runs["all"], runs["half"], "--behaviour")
+    assert list(obj) == ["runs", "bootstrap", "behaviour"]
+    assert set(obj["behaviour"]) == {runs["all"], runs["half"]}
+    assert obj["behaviour"][runs["all"]]["SR"] == 100.0 and obj["behaviour"][runs["half"]]["episodes"] == 2
+    for fmt, marker in (("md", "| run | episodes | SR [95% CI]"), ("csv", "run,episodes,SR [95% CI]"),
+                        ("latex", r"\begin{tabular}")):
+        capsys.readouterr()
+        assert main(["metrics", runs["half"], "--behaviour", "--format", fmt, "--out", str(tmp_path / fmt)]) == 0
+        out = capsys.readouterr().out
+        assert marker in out and "┃" not in out  # no rich box in a machine format
+        assert "50.0 [0.0, 100.0]" in out
+        ext = {"md": "md", "csv": "csv", "latex": "tex"}[fmt]
+        assert (tmp_path / fmt / f"metrics.{ext}").read_text() == out

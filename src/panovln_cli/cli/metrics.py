@@ -71,9 +71,8 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, resamples
 
     checks = _recompute(paths, dtw_choice(loaded, dtw), cfg.eval.metrics_tolerance)
     report = _report(checks, Bootstrap(resamples, seed), ci, paired, compare_table, paper_rows)
-    _emit(report, fmt, out)
-    if behaviour:
-        _print_behaviour(paths, cfg.eval.success_distance_m, resamples, seed)
+    extra = _behaviour(paths, cfg.eval.success_distance_m, resamples, seed) if behaviour else None
+    _emit(report, fmt, out, extra)
     disagree = sum(1 for c in checks if c.mismatches)
     if strict and disagree:
         from ..errors import SimulatorError
@@ -153,7 +152,11 @@ def _comparison(table_id: str, ours, paper_rows):
     return compare(load_table(table_id), ours, list(paper_rows) or None)
 
 
-def _emit(report, fmt: str, out: str | None) -> None:
+def _emit(report, fmt: str, out: str | None, behaviour=None) -> None:
+    """Print the report in ``fmt`` (and the ``--behaviour`` table in the same format; in json as a
+    ``behaviour`` key of the one document) and write it to ``out``."""
+    import json
+
     from rich.markup import escape
 
     from ..console import stdout, table
@@ -163,8 +166,16 @@ def _emit(report, fmt: str, out: str | None) -> None:
         for title, header, cells in display(report):
             stdout.print(table(escape(title), header, cells))
         text = render(report, "md")
+        if behaviour:
+            title, grid, _ = behaviour
+            stdout.print(table(title, [grid.label_header, *grid.columns], grid.rows))
+            text += _behaviour_text(behaviour, "md")
     else:
         text = render(report, fmt)
+        if behaviour and fmt == "json":
+            text = json.dumps({**json.loads(text), "behaviour": behaviour[2]}, indent=2) + "\n"
+        elif behaviour:
+            text += _behaviour_text(behaviour, fmt)
         click.echo(text, nl=False)
     _write(out, fmt, text)
 
@@ -215,18 +226,36 @@ def _trials_text(trials, settings, fmt: str, comparison) -> str:
     return tables.render_trials(trials, settings, fmt) + "\n" + comparison_block(comparison, fmt)
 
 
-def _print_behaviour(paths, success_distance: float, resamples: int, seed: int) -> None:
-    from ..console import stdout, table
+def _behaviour(paths, success_distance: float, resamples: int, seed: int):
+    """``--behaviour``: (title, grid of display strings, per-run dicts for json)."""
+    from ..metrics import tables
     from ..metrics.behaviour import behaviour_summary
     from ..rundir import read_records
 
-    cols = ["run", "episodes", "SR [95% CI]", "SPL [95% CI]", "stop %", "stop prec %", "stop rec %",
+    cols = ["episodes", "SR [95% CI]", "SPL [95% CI]", "stop %", "stop prec %", "stop rec %",
             "median coll.", "steps", "exec/call"]
-    rows = []
+    rows, summaries = [], {}
     for p in paths:
         b = behaviour_summary(list(read_records(p).values()), success_distance, samples=resamples, seed=seed)
+        summaries[str(p)] = b.as_dict()
         rows.append([str(p), str(b.episodes), f"{b.SR:.1f} [{b.SR_lo:.1f}, {b.SR_hi:.1f}]",
                      f"{b.SPL:.1f} [{b.SPL_lo:.1f}, {b.SPL_hi:.1f}]", f"{b.stop_rate:.0f}", f"{b.stop_precision:.0f}",
                      f"{b.stop_recall:.0f}", "-" if b.median_collisions is None else f"{b.median_collisions:.0f}",
                      f"{b.steps:.0f}", f"{b.exec_per_call:.1f}"])
-    stdout.print(table("Navigator behaviour", cols, rows))
+    return "Navigator behaviour", tables.Grid(columns=cols, rows=rows), summaries
+
+
+def _behaviour_text(extra, fmt: str) -> str:
+    import csv
+    import io
+
+    from ..metrics import tables
+
+    title, grid, _ = extra
+    if fmt == "csv":
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerows([[grid.label_header, *grid.columns], *grid.rows])
+        return "\n" + buf.getvalue()
+    if fmt == "latex":
+        return "\n" + tables.render_latex_raw(grid)
+    return f"\n**{title}**\n\n" + tables.render_md_raw(grid)
