@@ -42,6 +42,7 @@ log = logging.getLogger(__name__)
 
 POLICY_FILE = "panovln_policy.json"
 FUSION_FILE = "fusion.safetensors"
+PROGRESS_FILE = "progress_head.safetensors"  # policy.progress_head (training-only auxiliary)
 GEOMETRY_FILE = "geometry.safetensors"
 FORMAT = "panovln-policy"
 VERSION = 1
@@ -174,6 +175,9 @@ class PanoVLNPolicy:
             geometry_file = GEOMETRY_FILE
             save_file({k: v.detach().contiguous().cpu() for k, v in net.geometry.state_dict().items()},
                       os.path.join(path, GEOMETRY_FILE))
+        if net.progress_head is not None:
+            save_file({k: v.detach().contiguous().cpu() for k, v in net.progress_head.state_dict().items()},
+                      os.path.join(path, PROGRESS_FILE))
         policy = self.cfg.model_dump(mode="json")
         policy["checkpoint"] = None
         atomic_write_json(os.path.join(path, POLICY_FILE), {
@@ -373,6 +377,17 @@ def build_network(pcfg: PolicyConfig, source: str | None = None):
             fusion.load_state_dict(load_file(ffile, device=str(backbone.device)))
         elif source and os.path.isfile(os.path.join(source, POLICY_FILE)):
             raise DataError(f"checkpoint '{source}' has geometry fusion on but no {FUSION_FILE}", where=source)
-    net = PanoVLNModel(backbone, geometry, fusion)
+    progress = None
+    if pcfg.progress_head:
+        from torch import nn
+
+        progress = _seeded(pcfg.seed + 3, lambda: nn.Linear(backbone.hidden_size, 1).to(
+            device=backbone.device, dtype=backbone.dtype))
+        pfile = os.path.join(source, PROGRESS_FILE) if source else None
+        if pfile and os.path.isfile(pfile):
+            from safetensors.torch import load_file
+
+            progress.load_state_dict(load_file(pfile, device=str(backbone.device)))
+    net = PanoVLNModel(backbone, geometry, fusion, progress)
     net.eval()
     return net

@@ -25,12 +25,14 @@ log = logging.getLogger(__name__)
 
 
 class PanoVLNModel(nn.Module):
-    def __init__(self, backbone: Backbone, geometry: nn.Module | None = None, fusion: nn.Module | None = None):
+    def __init__(self, backbone: Backbone, geometry: nn.Module | None = None, fusion: nn.Module | None = None,
+                 progress_head: nn.Module | None = None):
         super().__init__()
         self.backbone = backbone
         self.vlm = backbone.model  # registered: parameters, .to(), state_dict
         self.geometry = geometry
         self.fusion = fusion
+        self.progress_head = progress_head  # training-only auxiliary (policy.progress_head)
         if geometry is not None:
             geometry.requires_grad_(False)
             geometry.eval()
@@ -122,13 +124,29 @@ class PanoVLNModel(nn.Module):
         if self.uses_geometry and batch.get("geometry_input") is not None:
             grids = self.geometry_grids(batch["geometry_input"])
         feats = self.fuse_current(feats, batch["current_image_index"], grids, batch["current_layout"])
-        return self.vlm(
+        progress = self.progress_head is not None and "progress" in batch
+        out = self.vlm(
             input_ids=batch["input_ids"].to(dev), attention_mask=batch["attention_mask"].to(dev),
             mm_token_type_ids=batch["mm_token_type_ids"].to(dev), image_grid_thw=batch["image_grid_thw"].to(dev),
             mm_encoder_outputs=self.backbone.encoder_outputs(feats),
             **({"labels": batch["labels"].to(dev)} if logits_to_keep is None
                else {"logits_to_keep": logits_to_keep.to(dev)}),
+            **({"output_hidden_states": True} if progress else {}),
         )
+        if progress:  # the hidden state that predicts the first action word, one per sample
+            col = first_action_columns(batch["labels"], batch["action_positions"]).to(dev)
+            h = out.hidden_states[-1][torch.arange(col.shape[0], device=dev), col]
+            out.progress_pred = self.progress_head(h).squeeze(-1)
+            out.hidden_states = None
+        return out
+
+
+def first_action_columns(labels: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
+    """(B,) the column whose next-token logits score each sample's first action word."""
+    first = (labels[:, 1:] != -100) & (positions[:, 1:] == 0)
+    if not bool(first.any(dim=1).all()):
+        raise ValueError("a sample has no labelled first action")
+    return first.int().argmax(dim=1)
 
 
 def _patches(img: Any) -> int:

@@ -56,9 +56,13 @@ def load_policy_weights(cfg: Any) -> Callable[[Any, Path], None]:
     return load
 
 
-def policy_loss(model: Any, batch: dict[str, Any], position_weights=None) -> tuple[Any, dict[str, float]]:
+def policy_loss(model: Any, batch: dict[str, Any], position_weights=None,
+                progress_weight: float = 0.0) -> tuple[Any, dict[str, float]]:
     """Eq. 1 on the network's teacher-forcing logits; stats: per-position, first-action and
-    full-sequence accuracy (the first action is the one that must come from the inputs)."""
+    full-sequence accuracy (the first action is the one that must come from the inputs).
+
+    ``progress_weight`` > 0 adds the auxiliary route-progress loss of a network with a progress head
+    (``policy.progress_head``): MSE between sigmoid(head) and the items' ``progress``."""
     keep = scored_columns(batch["labels"])
     out = model(batch, logits_to_keep=keep)
     logits = out.logits if hasattr(out, "logits") else out
@@ -70,7 +74,28 @@ def policy_loss(model: Any, batch: dict[str, Any], position_weights=None) -> tup
     acc = (res.correct.sum() / m.sum().clamp(min=1)).detach()
     seq = (((res.correct | ~m).all(dim=1)).float().mean()).detach()
     first = (res.correct[:, 0].float().sum() / m[:, 0].sum().clamp(min=1)).detach()
-    return res.loss, {"action_acc": float(acc), "first_acc": float(first), "sequence_acc": float(seq)}
+    stats = {"action_acc": float(acc), "first_acc": float(first), "sequence_acc": float(seq)}
+    loss = res.loss
+    if progress_weight > 0:
+        pred = getattr(out, "progress_pred", None)
+        if pred is None:
+            raise RuntimeError("train.progress_weight > 0 needs a network with a progress head "
+                               "(policy.progress_head=true) and batches with 'progress'")
+        aux = progress_loss(pred, batch["progress"].to(pred.device))
+        loss = loss + progress_weight * aux
+        stats["progress_mse"] = float(aux.detach())
+    return loss, stats
+
+
+def progress_loss(pred: Any, target: Any) -> Any:
+    """Mean squared error between sigmoid(pred) and the progress labels in [0, 1], NaN labels left out
+    (0 with the graph kept when none is labelled, as DDP needs every rank to backprop)."""
+    import torch
+
+    keep = ~torch.isnan(target)
+    if not bool(keep.any()):
+        return pred.sum() * 0.0
+    return ((torch.sigmoid(pred[keep].float()) - target[keep].float()) ** 2).mean()
 
 
 def make_policy_loss(cfg: Any) -> Callable[[Any, dict[str, Any]], tuple[Any, dict[str, float]]]:
@@ -78,10 +103,16 @@ def make_policy_loss(cfg: Any) -> Callable[[Any, dict[str, Any]], tuple[Any, dic
     from .loss import decay_weights
 
     gamma = float(cfg.train.position_decay)
-    if gamma == 1.0:
+    pw = float(cfg.train.progress_weight)
+    if pw > 0 and not cfg.policy.progress_head:
+        from ..errors import ConfigError
+
+        raise ConfigError("train.progress_weight > 0 but the network has no progress head",
+                          where="train.progress_weight", fix="add --set policy.progress_head=true (or set the weight to 0)")
+    if gamma == 1.0 and pw == 0:
         return policy_loss
-    weights = decay_weights(int(cfg.policy.horizon), gamma)
-    return lambda model, batch: policy_loss(model, batch, position_weights=weights)
+    weights = None if gamma == 1.0 else decay_weights(int(cfg.policy.horizon), gamma)
+    return lambda model, batch: policy_loss(model, batch, position_weights=weights, progress_weight=pw)
 
 
 def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None = None,
@@ -112,7 +143,8 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
                      progress=progress if dist.is_main else None)
     log.info("rendered %d new frames into %s", n, cache_dir)
     barrier(dist)
-    return episodes, samples, TrainDataset(samples, cache, cfg)
+    lengths = {k: len(e.gt_actions) for k, e in by_key.items() if e.gt_actions} if cfg.policy.progress_head else None
+    return episodes, samples, TrainDataset(samples, cache, cfg, lengths)
 
 
 def sample_summary(samples: list[Any], cfg: Any) -> dict[str, Any]:

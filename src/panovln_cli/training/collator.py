@@ -72,4 +72,8 @@ class Collator:
         batch = collate_training([self.example(it) for it in items], self.pad_id)
         batch["action_positions"] = action_positions(batch["labels"], [it["target"] for it in items], self.vocab)
         batch["horizon"] = int(self.cfg.horizon)
+        if any("progress" in it for it in items):  # NaN where an item has no progress label
+            import torch
+
+            batch["progress"] = torch.tensor([float(it.get("progress", float("nan"))) for it in items])
         return batch

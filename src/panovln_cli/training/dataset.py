@@ -14,11 +14,18 @@ from .frames import FrameCache
 from .samples import TrainSample, depth_key, frame_keys
 
 
+PROGRESS_SOURCES = ("expert", "recovery")  # trajectories that end at the goal; DAgger roll-outs may not
+
+
 class TrainDataset:
-    def __init__(self, samples: list[TrainSample], cache: FrameCache, cfg: Any):
+    def __init__(self, samples: list[TrainSample], cache: FrameCache, cfg: Any,
+                 lengths: dict[tuple[str, str], int] | None = None):
+        """``lengths``: (scene_id, episode_id) -> number of actions of the trajectory; items then carry
+        ``progress`` = step / (length − 1) (1.0 at the final stop) for expert and recovery states."""
         self.samples = list(samples)
         self.cache = cache
         self.cfg = cfg
+        self.lengths = lengths or {}
 
     def __len__(self) -> int:
         return len(self.samples)
@@ -32,6 +39,9 @@ class TrainDataset:
         dkey = depth_key(s, self.cfg)
         if dkey is not None:
             item["depth"] = self.cache.load(dkey)
+        n = self.lengths.get((s.scene_id, str(s.episode_id)))
+        if n and s.source in PROGRESS_SOURCES:
+            item["progress"] = min(1.0, s.step / max(1, n - 1))
         return item
 
 

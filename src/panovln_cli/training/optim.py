@@ -5,7 +5,7 @@ Parameter groups by name (Qwen2.5-VL / Qwen3-VL / Qwen3.5 module names):
 * ``vision``    – ``visual.*`` except the merger(s): ``train.vision_lr`` (2e-6)
 * ``merger``    – ``*merger*`` (the visual merger, Qwen3-VL's deepstack mergers): ``train.merger_lr``
 * ``projector`` – the geometry fusion projector ``*fusion*`` / ``*projector*``: ``train.projector_lr``
-* ``language``  – everything else (language model, lm_head): ``train.language_lr`` (2e-5)
+* ``language``  – everything else (language model, lm_head, the auxiliary progress head): ``train.language_lr`` (2e-5)
 * frozen        – the geometry encoder ``geometry.*`` / ``*geometry_encoder*`` (never trained)
 
 Weight decay (0.01) applies to matrices; biases and norm weights (1-D tensors) get none, as

@@ -95,4 +95,7 @@ class PolicyConfig(Section):
     perspective_history_size: tuple[int, int] = PERSPECTIVE_HISTORY_SIZE
     decoding: Literal["greedy"] = "greedy"
     geometry: GeometryConfig = GeometryConfig()
+    progress_head: bool = Field(False, description="an auxiliary linear head on the hidden state that predicts "
+                                "the first action, trained to estimate route progress (train.progress_weight); a "
+                                "training signal only (actions are unchanged), off in the paper presets")
     seed: int = 42

@@ -56,6 +56,9 @@ class TrainConfig(Section):
     position_decay: float = Field(1.0, gt=0, le=1, description="weight position i of the H-action loss by "
                                   "position_decay**i (1.0 = Eq. 1's uniform mean, the paper); below 1 the first "
                                   "actions, which must come from the inputs, carry more of the signal")
+    progress_weight: float = Field(0.0, ge=0, description="weight of the auxiliary route-progress loss (MSE "
+                                   "between the progress head's sigmoid and step / trajectory length) beside Eq. 1; "
+                                   "needs policy.progress_head=true; 0 = off (the paper)")
     recovery_rollouts: int = Field(0, ge=0, description="DART-style recovery data: noisy expert roll-outs per "
                                    "training episode, labelled by the expert (training/recovery.py); 0 = off")
     recovery_noise: float = Field(0.08, ge=0, lt=1, description="per-step probability of starting a burst of "
