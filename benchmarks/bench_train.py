@@ -32,10 +32,10 @@ def main() -> None:
     import torch
 
     from panovln_cli.config import load_config
-    from panovln_cli.training.api import build_policy, policy_loss, prepare_data
+    from panovln_cli.policy.patch_embed import _linear_forward
+    from panovln_cli.training.api import build_policy, optimizer_step, policy_loss, prepare_data
     from panovln_cli.training.collator import Collator
     from panovln_cli.training.distributed import DistInfo
-    from panovln_cli.policy.patch_embed import _linear_forward
     from panovln_cli.training.loss import action_sequence_loss
     from panovln_cli.training.optim import make_optimizer
 
@@ -75,19 +75,12 @@ def main() -> None:
     opt = make_optimizer(net, cfg.train, "cpu")
 
     def step(b):
-        loss, _ = policy_loss(net, b)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.train.max_grad_norm)
-        opt.step()
-        opt.zero_grad(set_to_none=True)
+        optimizer_step(net, opt, policy_loss(net, b)[0], cfg.train.max_grad_norm)
 
     def reference_step(b):  # before the fast paths: Conv3d patch embedding, logits and HF loss everywhere
         out = net(b)
         res = action_sequence_loss(out.logits, b["labels"], b["action_positions"], horizon=b["horizon"])
-        res.loss.backward()
-        torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.train.max_grad_norm)
-        opt.step()
-        opt.zero_grad(set_to_none=True)
+        optimizer_step(net, opt, res.loss, cfg.train.max_grad_norm)
 
     embeds = [m for m in net.modules() if getattr(m, "_panovln_linear", False)]
 

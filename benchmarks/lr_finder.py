@@ -32,7 +32,7 @@ def main() -> None:
     import torch
 
     from panovln_cli.config import load_config
-    from panovln_cli.training.api import build_policy, policy_loss, prepare_data
+    from panovln_cli.training.api import build_policy, optimizer_step, policy_loss, prepare_data
     from panovln_cli.training.collator import Collator
     from panovln_cli.training.distributed import DistInfo
     from panovln_cli.training.lr_finder import lr_sweep
@@ -55,12 +55,7 @@ def main() -> None:
             yield from dl
 
     def step(b):
-        loss, _ = policy_loss(net, b)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.train.max_grad_norm)
-        opt.step()
-        opt.zero_grad(set_to_none=True)
-        return loss.item()
+        return optimizer_step(net, opt, policy_loss(net, b)[0], cfg.train.max_grad_norm)
 
     def progress(i, n, lr, sm):
         if i % 25 == 0 or i == n:

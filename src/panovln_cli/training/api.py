@@ -87,6 +87,17 @@ def policy_loss(model: Any, batch: dict[str, Any], position_weights=None,
     return loss, stats
 
 
+def optimizer_step(net: Any, opt: Any, loss: Any, max_grad_norm: float) -> float:
+    """Backward, clip, step, zero: one plain update outside the Trainer (benchmarks, LR range test)."""
+    import torch
+
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(net.parameters(), max_grad_norm)
+    opt.step()
+    opt.zero_grad(set_to_none=True)
+    return float(loss.detach())
+
+
 def progress_loss(pred: Any, target: Any) -> Any:
     """Mean squared error between sigmoid(pred) and the progress labels in [0, 1], NaN labels left out
     (0 with the graph kept when none is labelled, as DDP needs every rank to backprop)."""

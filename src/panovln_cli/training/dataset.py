@@ -13,7 +13,6 @@ from typing import Any
 from .frames import FrameCache
 from .samples import TrainSample, depth_key, frame_keys
 
-
 PROGRESS_SOURCES = ("expert", "recovery")  # trajectories that end at the goal; DAgger roll-outs may not
 
 
