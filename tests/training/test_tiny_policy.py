@@ -75,12 +75,19 @@ def test_tiny_policy_trains_checkpoints_and_resumes(tmp_path):
         assert torch.equal(a, b), n
 
 
-def test_policy_loss_on_kept_columns_equals_the_full_logits_loss_and_grads():
-    """policy_loss keeps logits only where they score a label; loss, stats and gradients equal the
-    loss on the full-sequence logits (with HF's next-token shift), on a padded batch of unequal lengths."""
+@pytest.mark.parametrize("backbone", ["qwen3_5", "qwen3_vl", "qwen2_5_vl"])
+def test_policy_loss_on_kept_columns_equals_the_full_logits_loss_and_grads(backbone):
+    """policy_loss keeps logits only where they score a label and drops the right-padding mask (causal
+    attention suffices); loss, stats and gradients equal the loss on the full-sequence logits with the
+    mask (and HF's next-token shift), on a right-padded batch of unequal lengths, for every backbone."""
+    from panovln_cli.training.api import causal_only
     from panovln_cli.training.loss import action_sequence_loss, scored_columns
 
-    cfg = _cfg()
+    cfg = load_config("smoke/train-tiny", [f"policy.horizon={H}", "policy.history_max_frames=1",
+                                           "policy.current_erp_size=[128,64]", "policy.history_erp_size=[64,32]",
+                                           f"policy.backbone={backbone}",
+                                           *(["policy.tiny_size.text_head_dim=null"] if backbone == "qwen2_5_vl" else [])
+                                           ]).config
     torch.manual_seed(0)
     net = PanoVLNPolicy.from_config(cfg).network
     items = _items(3)
@@ -88,6 +95,9 @@ def test_policy_loss_on_kept_columns_equals_the_full_logits_loss_and_grads():
     batch = Collator(net.backbone, cfg.policy)(items)
     keep = scored_columns(batch["labels"])
     assert 0 < len(keep) < batch["labels"].shape[1] - 1
+    assert bool((batch["attention_mask"] == 0).any()) and causal_only(batch)["attention_mask"] is None
+    left = {**batch, "attention_mask": batch["attention_mask"].flip(1)}
+    assert causal_only(left) is left  # left padding keeps its mask
 
     loss, stats = policy_loss(net, batch)
     loss.backward()

@@ -126,7 +126,8 @@ class PanoVLNModel(nn.Module):
         feats = self.fuse_current(feats, batch["current_image_index"], grids, batch["current_layout"])
         progress = self.progress_head is not None and "progress" in batch
         out = self.vlm(
-            input_ids=batch["input_ids"].to(dev), attention_mask=batch["attention_mask"].to(dev),
+            input_ids=batch["input_ids"].to(dev),
+            attention_mask=None if batch["attention_mask"] is None else batch["attention_mask"].to(dev),
             mm_token_type_ids=batch["mm_token_type_ids"].to(dev), image_grid_thw=batch["image_grid_thw"].to(dev),
             mm_encoder_outputs=self.backbone.encoder_outputs(feats),
             **({"labels": batch["labels"].to(dev)} if logits_to_keep is None

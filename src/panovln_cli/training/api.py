@@ -64,7 +64,7 @@ def policy_loss(model: Any, batch: dict[str, Any], position_weights=None,
     ``progress_weight`` > 0 adds the auxiliary route-progress loss of a network with a progress head
     (``policy.progress_head``): MSE between sigmoid(head) and the items' ``progress``."""
     keep = scored_columns(batch["labels"])
-    out = model(batch, logits_to_keep=keep)
+    out = model(causal_only(batch), logits_to_keep=keep)
     logits = out.logits if hasattr(out, "logits") else out
     labels = batch["labels"][:, keep + 1].to(logits.device)
     pos = batch["action_positions"][:, keep + 1].to(logits.device)
@@ -85,6 +85,17 @@ def policy_loss(model: Any, batch: dict[str, Any], position_weights=None,
         loss = loss + progress_weight * aux
         stats["progress_mse"] = float(aux.detach())
     return loss, stats
+
+
+def causal_only(batch: dict[str, Any]) -> dict[str, Any]:
+    """The batch without its attention mask when the padding is all on the right (the collator's):
+    causal attention alone then keeps every real token from seeing a pad, so the loss and gradients are
+    the same, and SDPA runs its causal kernel (no mask tensor, the upper triangle skipped: ~10% of a
+    tiny training step). Left-padded or holed masks are kept."""
+    m = batch.get("attention_mask")
+    if m is None or not bool((m[:, 1:] <= m[:, :-1]).all()) or not bool(m[:, 0].all()):
+        return batch
+    return {**batch, "attention_mask": None}
 
 
 def optimizer_step(net: Any, opt: Any, loss: Any, max_grad_norm: float) -> float:
