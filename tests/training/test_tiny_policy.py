@@ -75,7 +75,7 @@ def test_tiny_policy_trains_checkpoints_and_resumes(tmp_path):
         assert torch.equal(a, b), n
 
 
-@pytest.mark.parametrize("backbone", ["qwen3_5", "qwen3_vl", "qwen2_5_vl"])
+@pytest.mark.parametrize("backbone", ["qwen3_5", "qwen3_5+linear", "qwen3_vl", "qwen2_5_vl"])
 def test_policy_loss_on_kept_columns_equals_the_full_logits_loss_and_grads(backbone):
     """policy_loss keeps logits only where they score a label and drops the right-padding mask (causal
     attention suffices); loss, stats and gradients equal the loss on the full-sequence logits with the
@@ -85,8 +85,9 @@ def test_policy_loss_on_kept_columns_equals_the_full_logits_loss_and_grads(backb
 
     cfg = load_config("smoke/train-tiny", [f"policy.horizon={H}", "policy.history_max_frames=1",
                                            "policy.current_erp_size=[128,64]", "policy.history_erp_size=[64,32]",
-                                           f"policy.backbone={backbone}",
-                                           *(["policy.tiny_size.text_head_dim=null"] if backbone == "qwen2_5_vl" else [])
+                                           f"policy.backbone={backbone.split('+')[0]}",
+                                           *(["policy.tiny_size.text_head_dim=null"] if backbone == "qwen2_5_vl" else []),
+                                           *(["policy.tiny_size.linear_attention=true"] if "+linear" in backbone else []),
                                            ]).config
     torch.manual_seed(0)
     net = PanoVLNPolicy.from_config(cfg).network
