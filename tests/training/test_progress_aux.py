@@ -62,7 +62,7 @@ def test_head_adds_a_weighted_mse_to_eq1_and_round_trips(tmp_path):
     loss_fn = make_policy_loss(cfg)
     total, stats = loss_fn(net, batch)
     eq1, _ = policy_loss(net, {k: v for k, v in batch.items() if k != "progress"})
-    assert float(total) == pytest.approx(float(eq1) + 0.5 * stats["progress_mse"], rel=1e-5)
+    assert float(total.detach()) == pytest.approx(float(eq1.detach()) + 0.5 * stats["progress_mse"], rel=1e-5)
     assert stats["progress_mse"] > 0
     total.backward()
     assert net.progress_head.weight.grad is not None and float(net.progress_head.weight.grad.abs().sum()) > 0
