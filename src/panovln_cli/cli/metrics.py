@@ -246,16 +246,11 @@ def _behaviour(paths, success_distance: float, resamples: int, seed: int):
 
 
 def _behaviour_text(extra, fmt: str) -> str:
-    import csv
-    import io
-
     from ..metrics import tables
 
     title, grid, _ = extra
     if fmt == "csv":
-        buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerows([[grid.label_header, *grid.columns], *grid.rows])
-        return "\n" + buf.getvalue()
+        return "\n" + tables.render_csv(grid)
     if fmt == "latex":
         return "\n" + tables.render_latex_raw(grid)
     return f"\n**{title}**\n\n" + tables.render_md_raw(grid)

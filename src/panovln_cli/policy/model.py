@@ -161,23 +161,18 @@ class PanoVLNPolicy:
             raise
 
     def _write(self, path: str) -> None:
-        from safetensors.torch import save_file
-
         net = self.network
         net.vlm.save_pretrained(path)
         net.backbone.processor.save_pretrained(path)
         geometry_file = None
         if net.fusion is not None:
-            save_file({k: v.detach().contiguous().cpu() for k, v in net.fusion.state_dict().items()},
-                      os.path.join(path, FUSION_FILE))
+            save_module(net.fusion, os.path.join(path, FUSION_FILE))
         g = self.cfg.geometry
         if net.geometry is not None and not g.checkpoint and (g.tiny or not g.pretrained):  # random weights
             geometry_file = GEOMETRY_FILE
-            save_file({k: v.detach().contiguous().cpu() for k, v in net.geometry.state_dict().items()},
-                      os.path.join(path, GEOMETRY_FILE))
+            save_module(net.geometry, os.path.join(path, GEOMETRY_FILE))
         if net.progress_head is not None:
-            save_file({k: v.detach().contiguous().cpu() for k, v in net.progress_head.state_dict().items()},
-                      os.path.join(path, PROGRESS_FILE))
+            save_module(net.progress_head, os.path.join(path, PROGRESS_FILE))
         policy = self.cfg.model_dump(mode="json")
         policy["checkpoint"] = None
         atomic_write_json(os.path.join(path, POLICY_FILE), {
@@ -347,6 +342,20 @@ class PanoVLNPolicy:
         return plans
 
 
+def save_module(module: Any, path: str) -> None:
+    """A module's state dict as one safetensors file (fusion, geometry encoder, progress head)."""
+    from safetensors.torch import save_file
+
+    save_file({k: v.detach().contiguous().cpu() for k, v in module.state_dict().items()}, path)
+
+
+def load_module(module: Any, path: str, device: Any) -> None:
+    """The inverse of :func:`save_module`, onto ``device``."""
+    from safetensors.torch import load_file
+
+    module.load_state_dict(load_file(path, device=str(device)))
+
+
 def build_network(pcfg: PolicyConfig, source: str | None = None):
     """Backbone (+ geometry encoder and fusion unless ``geometry.encoder == none``)."""
     from .backbone import load_backbone
@@ -365,16 +374,12 @@ def build_network(pcfg: PolicyConfig, source: str | None = None):
         geometry = _seeded(pcfg.seed + 1, lambda: build_geometry_encoder(geom_cfg, device=backbone.device,
                                                                          dtype=backbone.dtype))
         if have_weights:
-            from safetensors.torch import load_file
-
-            geometry.load_state_dict(load_file(gfile, device=str(backbone.device)))
+            load_module(geometry, gfile, backbone.device)
         fusion = _seeded(pcfg.seed + 2, lambda: build_fusion(geom_cfg, geometry.feature_dim, backbone.hidden_size,
                                                              device=backbone.device, dtype=backbone.dtype))
         ffile = os.path.join(source, FUSION_FILE) if source else None
         if ffile and os.path.isfile(ffile):
-            from safetensors.torch import load_file
-
-            fusion.load_state_dict(load_file(ffile, device=str(backbone.device)))
+            load_module(fusion, ffile, backbone.device)
         elif source and os.path.isfile(os.path.join(source, POLICY_FILE)):
             raise DataError(f"checkpoint '{source}' has geometry fusion on but no {FUSION_FILE}", where=source)
     progress = None
@@ -385,9 +390,7 @@ def build_network(pcfg: PolicyConfig, source: str | None = None):
             device=backbone.device, dtype=backbone.dtype))
         pfile = os.path.join(source, PROGRESS_FILE) if source else None
         if pfile and os.path.isfile(pfile):
-            from safetensors.torch import load_file
-
-            progress.load_state_dict(load_file(pfile, device=str(backbone.device)))
+            load_module(progress, pfile, backbone.device)
     net = PanoVLNModel(backbone, geometry, fusion, progress)
     net.eval()
     return net

@@ -144,7 +144,9 @@ class PanoVLNModel(nn.Module):
 
 def first_action_columns(labels: torch.Tensor, positions: torch.Tensor) -> torch.Tensor:
     """(B,) the column whose next-token logits score each sample's first action word."""
-    first = (labels[:, 1:] != -100) & (positions[:, 1:] == 0)
+    from .inputs import IGNORE_INDEX
+
+    first = (labels[:, 1:] != IGNORE_INDEX) & (positions[:, 1:] == 0)
     if not bool(first.any(dim=1).all()):
         raise ValueError("a sample has no labelled first action")
     return first.int().argmax(dim=1)
