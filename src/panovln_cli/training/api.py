@@ -165,8 +165,9 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
                      progress=progress if dist.is_main else None)
     log.info("rendered %d new frames into %s", n, cache_dir)
     barrier(dist)
-    lengths = {k: len(e.gt_actions) for k, e in by_key.items() if e.gt_actions} if cfg.policy.progress_head else None
-    return episodes, samples, TrainDataset(samples, cache, cfg, lengths)
+    lengths = {k: len(e.gt_actions) for k, e in by_key.items() if e.gt_actions}
+    return episodes, samples, TrainDataset(samples, cache, cfg, lengths if cfg.policy.progress_head else None,
+                                           route_lengths=lengths)
 
 
 def sample_summary(samples: list[Any], cfg: Any) -> dict[str, Any]:
@@ -185,7 +186,8 @@ def sample_summary(samples: list[Any], cfg: Any) -> dict[str, Any]:
 
 
 def train_once(cfg: Any, out: Path, dist: DistInfo, dataset: Any, *, policy: Any, net: Any, resume: bool,
-               progress: Progress | None = None, train_cfg: Any = None):
+               progress: Progress | None = None, train_cfg: Any = None, curriculum: bool = False):
+    """One training phase; ``curriculum``: apply ``train.curriculum_steps`` (the first phase, not DAgger's)."""
     from .collator import Collator
     from .trainer import Trainer
 
@@ -193,8 +195,24 @@ def train_once(cfg: Any, out: Path, dist: DistInfo, dataset: Any, *, policy: Any
     collate = Collator(policy.backbone if hasattr(policy, "backbone") else net.backbone, cfg.policy, geometry=uses_geo)
     trainer = Trainer(model=net, dataset=dataset, collate=collate, loss_fn=make_policy_loss(cfg),
                       train_cfg=train_cfg or cfg.train, out=out, dist=dist, device=dist.device,
-                      progress=progress, save_model=policy, load_model=load_policy_weights(cfg))
+                      progress=progress, save_model=policy, load_model=load_policy_weights(cfg),
+                      curriculum=make_curriculum(cfg, dataset) if curriculum else None)
     return trainer.run(resume=resume)
+
+
+def make_curriculum(cfg: Any, dataset: Any):
+    """The route-length curriculum of ``train.curriculum_steps`` over ``dataset`` (None when off)."""
+    t = cfg.train
+    if t.curriculum_steps <= 0:
+        return None
+    from ..errors import ConfigError
+    from .curriculum import Curriculum, route_difficulty
+
+    lengths = getattr(dataset, "route_lengths", None)
+    if not lengths:
+        raise ConfigError("train.curriculum_steps > 0 but the training data has no trajectory lengths",
+                          where="train.curriculum_steps", fix="set it to 0 for this data source")
+    return Curriculum(route_difficulty(dataset.samples, lengths), t.curriculum_steps, t.curriculum_start, t.seed)
 
 
 def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress: Progress | None = None,
@@ -225,7 +243,8 @@ def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress
                          "does not use what it sees or reads")
         seed_everything(cfg.train.seed)
         policy, net = build_policy(cfg)
-        result = train_once(cfg, out, dist, dataset, policy=policy, net=net, resume=resume, progress=progress)
+        result = train_once(cfg, out, dist, dataset, policy=policy, net=net, resume=resume, progress=progress,
+                            curriculum=True)
         if cfg.train.dagger_rounds > 0:
             from .dagger import run_dagger
 

@@ -18,13 +18,16 @@ PROGRESS_SOURCES = ("expert", "recovery")  # trajectories that end at the goal; 
 
 class TrainDataset:
     def __init__(self, samples: list[TrainSample], cache: FrameCache, cfg: Any,
-                 lengths: dict[tuple[str, str], int] | None = None):
+                 lengths: dict[tuple[str, str], int] | None = None,
+                 route_lengths: dict[tuple[str, str], int] | None = None):
         """``lengths``: (scene_id, episode_id) -> number of actions of the trajectory; items then carry
-        ``progress`` = step / (length − 1) (1.0 at the final stop) for expert and recovery states."""
+        ``progress`` = step / (length − 1) (1.0 at the final stop) for expert and recovery states.
+        ``route_lengths``: the same map for the curriculum's difficulty only (default ``lengths``)."""
         self.samples = list(samples)
         self.cache = cache
         self.cfg = cfg
         self.lengths = lengths or {}
+        self.route_lengths = route_lengths if route_lengths is not None else self.lengths
 
     def __len__(self) -> int:
         return len(self.samples)

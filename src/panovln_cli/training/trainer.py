@@ -114,7 +114,7 @@ class Trainer:
                  train_cfg: Any, out: str | Path, dist: DistInfo | None = None, device: str = "cpu",
                  progress: Progress | None = None, save_model: Callable | None = None,
                  load_model: Callable[[Any, Path], None] | None = None,
-                 extra_files: Callable[[Path], None] | None = None):
+                 extra_files: Callable[[Path], None] | None = None, curriculum: Any = None):
         self.model = model
         self.dataset = dataset
         self.collate = collate
@@ -127,6 +127,7 @@ class Trainer:
         self.save_model = save_model  # object with save_pretrained (the policy), default: the model
         self.load_model = load_model or ckpt.load_model_files  # (model, dir) -> weights loaded in place
         self.extra_files = extra_files
+        self.curriculum = curriculum  # training.curriculum.Curriculum: its steps' batches replace the epochs'
         self.plan = plan_batches(train_cfg, self.dist.world_size)
 
     # ----------------------------------------------------------------- schedule
@@ -134,8 +135,15 @@ class Trainer:
         idx = shard_indices(len(self.dataset), epoch=epoch, seed=self.cfg.seed, rank=self.dist.rank,
                             world_size=self.dist.world_size)
         bs = self.plan.per_device_batch
-        n = (len(idx) // bs // self.plan.grad_accum) * self.plan.grad_accum  # drop the incomplete step
-        return [idx[i * bs:(i + 1) * bs] for i in range(n)]
+        ga = self.plan.grad_accum
+        n = (len(idx) // bs // ga) * ga  # drop the incomplete step
+        batches = [idx[i * bs:(i + 1) * bs] for i in range(n)]
+        cur = self.curriculum
+        if cur is not None:
+            first = epoch * (n // ga)  # optimizer step of this epoch's first batch
+            for j in range(min(n, max(0, cur.steps - first) * ga)):
+                batches[j] = cur.batch(first + j // ga, j % ga, bs, self.dist.rank)
+        return batches
 
     def steps_per_epoch(self) -> int:
         per_rank = math.ceil(len(self.dataset) / self.dist.world_size)

@@ -59,6 +59,11 @@ class TrainConfig(Section):
     progress_weight: float = Field(0.0, ge=0, description="weight of the auxiliary route-progress loss (MSE "
                                    "between the progress head's sigmoid and step / trajectory length) beside Eq. 1; "
                                    "needs policy.progress_head=true; 0 = off (the paper)")
+    curriculum_steps: int = Field(0, ge=0, description="curriculum by route length (training/curriculum.py): "
+                                  "the first N optimizer steps draw their batches from the shortest routes, "
+                                  "competence sqrt-growing from curriculum_start to all samples; 0 = off (the paper)")
+    curriculum_start: float = Field(0.25, gt=0, le=1, description="fraction of the samples (shortest routes "
+                                    "first) open at step 0 of the curriculum")
     recovery_rollouts: int = Field(0, ge=0, description="DART-style recovery data: noisy expert roll-outs per "
                                    "training episode, labelled by the expert (training/recovery.py); 0 = off")
     recovery_noise: float = Field(0.08, ge=0, lt=1, description="per-step probability of starting a burst of "
