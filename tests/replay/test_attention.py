@@ -7,13 +7,8 @@ import pytest
 from replay_fakes import FakeSim, assert_not_blank, read_png
 
 from panovln_cli.errors import ConfigError, DataError
-from panovln_cli.replay.attention import (
-    AttentionMap,
-    attention_case,
-    default_clause,
-    heat_overlay,
-    render_attention,
-)
+from panovln_cli.replay.attention import AttentionMap
+from panovln_cli.replay.attention_figure import attention_case, default_clause, heat_overlay, render_attention
 from panovln_cli.sim.base import AgentState
 
 INSTRUCTION = "Walk past the counter, then turn left into the hallway and stop at the bedroom door."

@@ -179,7 +179,7 @@ def _attention(inputs: tuple[str, ...], episode: str | None, attention: tuple[st
                instruction: str | None, clause: str | None, step: int | None, scenes_dir: str | None, loaded: Any,
                out: str | None) -> None:
     from ..console import plain
-    from ..replay.attention import attention_case
+    from ..replay.attention_figure import attention_case
 
     rc = loaded.config.replay
     # `--attention A B …`: positional arguments are further checkpoints, except the last one
