@@ -98,3 +98,34 @@ def test_smoke_preset_runs(preset, tiny_root, tmp_path):
 
 def test_every_command_entry_is_a_preset():
     assert set(COMMAND) == set(SMOKE), "COMMAND and configs/smoke/ disagree"
+
+
+def test_curriculum_runs_through_train(tiny_root, tmp_path, monkeypatch):
+    """``train.curriculum_steps`` through the CLI on the recovery preset: the route lengths reach the trainer
+    (recovery roll-outs count as their source route) and the curriculum draws the first steps' batches."""
+    from panovln_cli.cli import main
+    from panovln_cli.training import curriculum
+
+    drawn: list[tuple[int, list[int]]] = []
+    seen: list = []
+    real = curriculum.Curriculum.batch
+
+    def record(self, step, micro, size, rank=0):
+        out = real(self, step, micro, size, rank)
+        drawn.append((step, out))
+        seen.append(self)
+        return out
+
+    monkeypatch.setattr(curriculum.Curriculum, "batch", record)
+    out = tmp_path / "out"
+    args = _args("train-tiny-depth-pos", tiny_root, out) + ["--set", "train.curriculum_steps=1",
+                                                           "--set", "train.curriculum_start=0.5"]
+    assert main(args) == 0
+    assert drawn and {s for s, _ in drawn} == {0}  # only step 0 is in the curriculum
+    samples = json.loads((out / "samples.json").read_text())
+    n = samples["samples"]
+    assert samples["sources"].get("recovery", 0) > 0
+    difficulty = seen[0].difficulty
+    assert len(difficulty) == n and len(set(difficulty)) > 1  # real route lengths, not one constant
+    half = sorted(difficulty)[max(2, -(-n // 2)) - 1]  # eligible at step 0: the shorter half (>= one batch)
+    assert all(difficulty[i] <= half for _, b in drawn for i in b)

@@ -46,6 +46,7 @@ class Curriculum:
     def __init__(self, difficulty: Sequence[float], steps: int, start: float, seed: int):
         if steps < 1:
             raise ValueError("a curriculum needs at least one step")
+        self.difficulty = list(difficulty)
         # ties broken by index, so the ranking is deterministic
         self.order = sorted(range(len(difficulty)), key=lambda i: (difficulty[i], i))
         self.steps, self.start, self.seed = int(steps), float(start), int(seed)
