@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# The lever ablation of checkpoints/tiny-synthetic-depth/README.md (issue 14): each lever is ONE change to the
+# shipped navigator's recipe (PRESET), trained on the same data with the same 20,000-update schedule,
+# evaluated on val_dev (the selection split; never val_unseen) at SELECT_STEPS, and compared with the
+# baseline on the same episodes (panovln metrics --paired: difference and its 95% bootstrap interval).
+#
+#   commands/navigator_levers.sh                           # every lever: ~1.1 h of training each on 2 cores
+#   LEVERS="baseline curriculum" commands/navigator_levers.sh
+#
+# Levers (LEVERS; default all, baseline first):
+#   baseline     the recipe as shipped (checkpoints/tiny-synthetic-depth is its step 17,000)
+#   history10    policy.history_max_frames=10 (the paper's 10 history frames; the tiny recipe keeps 4)
+#   progress     policy.progress_head=true train.progress_weight=1.0 (route-progress auxiliary)
+#   curriculum   train.curriculum_steps=8000 train.curriculum_start=0.25 (shortest routes first)
+#
+# Environment: OUT (default runs/levers), PRESET (smoke/train-tiny-depth-pos), STEPS (updates, 20000),
+# SELECT_STEPS (checkpoints evaluated, "14000 17000 20000"), WORKERS (eval processes, 2), EPISODES (per
+# evaluation, 0 = all 60 of val_dev), BENCH_SETS (--set flags for every call, e.g. another benchmark),
+# TRAIN_SETS (training only, e.g. a frame cache: --set train.frame_cache_dir=data/frames-train30).
+# Output: OUT/NAME (a training run), OUT/NAME/eval-val_dev-STEP, OUT/NAME/paired-STEP/metrics.md (lever minus
+# baseline), OUT/behaviour.md (SR, SPL, stop rate, stop precision/recall, collisions of every evaluation).
+# Resumable: a finished training (OUT/NAME/final) or evaluation (summary.json) is skipped, an unfinished
+# training continues with --resume. The baseline's recovery roll-outs are copied to the other levers (a
+# lever that changes what they depend on, e.g. history10, rolls out its own).
+set -euo pipefail
+OUT=${OUT:-runs/levers}
+PRESET=${PRESET:-smoke/train-tiny-depth-pos}
+STEPS=${STEPS:-20000}
+SELECT_STEPS=${SELECT_STEPS:-"14000 17000 20000"}
+WORKERS=${WORKERS:-2}
+EPISODES=${EPISODES:-0}
+LEVERS=${LEVERS:-"baseline history10 progress curriculum"}
+read -r -a bench_sets <<< "${BENCH_SETS:-}"
+read -r -a train_sets <<< "${TRAIN_SETS:-}"
+episodes=(); if (( EPISODES > 0 )); then episodes=(--episodes "$EPISODES"); fi
+
+lever_sets() {  # lever_sets NAME: the --set flags of one lever
+  case $1 in
+    baseline) ;;
+    history10) echo "--set policy.history_max_frames=10" ;;
+    progress) echo "--set policy.progress_head=true --set train.progress_weight=1.0" ;;
+    curriculum) echo "--set train.curriculum_steps=8000 --set train.curriculum_start=0.25" ;;
+    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum)" >&2; return 2 ;;
+  esac
+}
+
+say() { echo "[levers] $*"; }
+mkdir -p "$OUT"
+for name in $LEVERS; do lever_sets "$name" > /dev/null; done  # an unknown name fails before any work
+evals=()
+for name in $LEVERS; do
+  dir=$OUT/$name
+  read -r -a sets <<< "$(lever_sets "$name")"
+  if [[ -d $dir/final ]]; then
+    say "skip: training $name (done: $dir/final)"
+  else
+    mkdir -p "$dir"
+    if [[ $name != baseline && -f $OUT/baseline/recovery.rank0.json && ! -f $dir/recovery.rank0.json ]]; then
+      cp "$OUT/baseline/recovery.rank0.json" "$dir/"
+    fi
+    resume=(); [[ -f $dir/meta.json ]] && resume=(--resume)
+    say "training $name: ${sets[*]:-(the recipe as shipped)}"
+    panovln train -c "$PRESET" --out "$dir" "${resume[@]}" --set "train.max_steps=$STEPS" \
+      "${sets[@]}" "${bench_sets[@]}" "${train_sets[@]}"
+  fi
+  for st in $SELECT_STEPS; do
+    ck=$(printf "%s/checkpoints/step-%06d" "$dir" "$st")
+    ev=$dir/eval-val_dev-$st
+    if [[ -f $ev/summary.json ]]; then say "skip: evaluation $ev (done)"; evals+=("$ev"); continue; fi
+    [[ -d $ck ]] || { say "no checkpoint $ck (train.save_every must divide $st)"; exit 2; }
+    panovln eval --bench synthetic --split val_dev --checkpoint "$ck" --cge --workers "$WORKERS" "${episodes[@]}" \
+      "${bench_sets[@]}" --out "$ev"
+    evals+=("$ev")
+  done
+done
+for name in $LEVERS; do
+  [[ $name == baseline || ! -d $OUT/baseline ]] && continue
+  for st in $SELECT_STEPS; do
+    panovln metrics "$OUT/$name/eval-val_dev-$st" "$OUT/baseline/eval-val_dev-$st" --paired --format md \
+      --out "$OUT/$name/paired-$st" > /dev/null
+  done
+done
+panovln metrics "${evals[@]}" --behaviour --format md --out "$OUT" > /dev/null
+mv "$OUT/metrics.md" "$OUT/behaviour.md"
+say "done: $OUT/behaviour.md and OUT/LEVER/paired-STEP/metrics.md (lever − baseline on val_dev)"

@@ -1,0 +1,50 @@
+"""``commands/navigator_levers.sh``: the lever-ablation recipe's plumbing, for real, on a seconds-scale benchmark.
+
+Baseline and one lever (the curriculum), 2 updates each, checkpoints at steps 1 and 2 evaluated on 2 val_dev
+episodes; the paired comparison and the behaviour table are written, the baseline's recovery roll-outs are
+reused by the lever, and a second invocation skips every phase.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+from commands.test_cpu_paper import ROOT, _env, _stamps
+
+SCRIPT = ROOT / "commands" / "navigator_levers.sh"
+
+
+def _run(env: dict[str, str]) -> subprocess.CompletedProcess:
+    return subprocess.run(["bash", str(SCRIPT)], env=env, cwd=ROOT, capture_output=True, text=True, timeout=1800)
+
+
+def test_levers_recipe_runs_compares_and_resumes(tmp_path):
+    env = _env(tmp_path, LEVERS="baseline curriculum", STEPS="2", SELECT_STEPS="1 2",
+               TRAIN_SETS="--set train.save_every=1 --set policy.history_max_frames=1 --set sim.erp_height=64 "
+                          "--set policy.current_erp_size=[128,64] --set policy.history_erp_size=[64,32]")
+    env["BENCH_SETS"] += " --set bench.houses_val_dev=1"
+    res = _run(env)
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
+    out = Path(env["OUT"])
+    for name in ("baseline", "curriculum"):
+        assert (out / name / "final").is_dir()
+        for st in (1, 2):
+            assert (out / name / f"eval-val_dev-{st}" / "summary.json").is_file()
+    assert (out / "curriculum" / "recovery.rank0.json").read_bytes() == (out / "baseline" / "recovery.rank0.json").read_bytes()
+    paired = (out / "curriculum" / "paired-2" / "metrics.md").read_text()
+    assert "A − B" in paired and "curriculum/eval-val_dev-2" in paired and "baseline/eval-val_dev-2" in paired
+    behaviour = (out / "behaviour.md").read_text().split("Navigator behaviour", 1)[1]
+    assert "stop prec" in behaviour
+    assert all(f"{n}/eval-val_dev-{st} " in behaviour for n in ("baseline", "curriculum") for st in (1, 2))
+    stamps = _stamps(out)
+    again = _run(env)
+    assert again.returncode == 0 and "skip: training curriculum" in again.stdout
+    assert _stamps(out) == stamps  # nothing trained or evaluated again
+
+
+def test_unknown_lever_fails_before_any_work(tmp_path):
+    env = _env(tmp_path, LEVERS="baseline nonsense")
+    res = _run(env)
+    assert res.returncode == 2 and "unknown lever 'nonsense'" in res.stderr
+    assert not (Path(env["OUT"]) / "baseline").exists()
