@@ -25,6 +25,9 @@
 # every row); a DAgger round ~12 min of roll-outs + DAGGER_STEPS=3,000 updates ~14 min; one evaluation
 # of 60 episodes 1-3 min with the shipped checkpoint, budgeted 5 min for 6,000-update policies (weaker
 # ones wander up to eval.max_steps). build-data and the robot trials are estimates, not measurements.
+# The robot trials' ~1.5 min assume a robot policy that stops: the RGB ROBOT_CHECKPOINT (tiny-synthetic) stops in
+# 15% of episodes, so most trials run to robot.max_calls (200 calls x ~3 s of delay + motion, ~10 min; the first
+# sync-cge trial was still going after 140 s when it was stopped), i.e. ~7 h for the table, not 1 h.
 #
 #   | table                | trainings (reused)                 | evaluations             | budget  |
 #   |----------------------|------------------------------------|-------------------------|---------|
