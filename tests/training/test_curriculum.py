@@ -107,3 +107,5 @@ def test_make_curriculum_from_config():
 
     with pytest.raises(ConfigError, match="trajectory lengths"):
         make_curriculum(on, SimpleNamespace(samples=samples, route_lengths={}))
+    with pytest.raises(ConfigError, match="no trajectory length for 1 sample routes"):
+        make_curriculum(on, SimpleNamespace(samples=samples, route_lengths={("s0", "1"): 40}))

@@ -212,7 +212,12 @@ def make_curriculum(cfg: Any, dataset: Any):
     if not lengths:
         raise ConfigError("train.curriculum_steps > 0 but the training data has no trajectory lengths",
                           where="train.curriculum_steps", fix="set it to 0 for this data source")
-    return Curriculum(route_difficulty(dataset.samples, lengths), t.curriculum_steps, t.curriculum_start, t.seed)
+    try:
+        difficulty = route_difficulty(dataset.samples, lengths)
+    except ValueError as exc:
+        raise ConfigError(f"train.curriculum_steps > 0 but {exc}", where="train.curriculum_steps",
+                          fix="set it to 0, or train on episodes with reference actions") from exc
+    return Curriculum(difficulty, t.curriculum_steps, t.curriculum_start, t.seed)
 
 
 def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress: Progress | None = None,
