@@ -90,8 +90,9 @@ def policy_batch(args) -> int:
     _run(load_config("base/cpu", base + ["bench.episodes=1", "eval.batch=1"]), tmp / "warm")
     rows: dict[str, list[tuple[float, float]]] = {}  # label -> [(episodes/s, steps/s)]
     actions: dict[int, dict] = {}
+    # the looking oracle is registered in this process only, so it runs here (eval.workers=1), not in workers
     plain = [] if args.skip_forward else [("forward", ["policy.name=forward"]),
-                                           ("oracle-looking", ["policy.name=oracle-looking"])]
+                                           ("oracle-looking", ["policy.name=oracle-looking", "eval.workers=1"])]
     for r in range(max(1, args.repeat)):
         for b in sizes:
             out = tmp / f"b{b}-{r}"
@@ -116,7 +117,7 @@ def policy_batch(args) -> int:
               f"{actions[b] == actions[1]}")
     for label, _ in plain:
         e, st = med[label]
-        print(f"  {label:14s} {e:.3f} ep/s  {st:7.1f} steps/s  (no model)")
+        print(f"  {label:14s} {e:.3f} ep/s  {st:7.1f} steps/s  (no model{', one process' if label == 'oracle-looking' else ''})")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}  (shared machine: noisy timings)")
     shutil.rmtree(tmp, ignore_errors=True)
     return 0

@@ -147,15 +147,20 @@ def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, 
 
 
 def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: ActionVocabulary, horizon: int,
-                        pad_token_id: int = 0) -> list[DecodeResult]:
+                        pad_token_id: int = 0, prefixes: Sequence[Any] | None = None) -> list[DecodeResult]:
     """:func:`greedy_decode` of several prompts at once: one left-padded prefill and one forward per
     position for the whole batch (single-token action words; each sample gets the result it would get
-    alone, within float tolerance). Multi-token words are decoded one sample at a time."""
+    alone, within float tolerance). Multi-token words are decoded one sample at a time.
+
+    ``prefixes``: per prompt, the cached keys/values of its text prefix (:mod:`.prefix_cache`), so only
+    the rest is prefilled; used when every prompt has one (and the words are single tokens)."""
     if not prefills:
         return []
     if not vocab.single_token or (len(prefills) > 1 and not hasattr(getattr(model, "model", None), "rope_deltas")):
         return [_greedy_decode_one(model, p, vocab, horizon) for p in prefills]
-    return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id)
+    if prefixes is not None and (len(prefixes) != len(prefills) or any(p is None for p in prefixes)):
+        prefixes = None
+    return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id, prefixes)
 
 
 def collate_prefills(prefills: Sequence[dict[str, Any]], pad_token_id: int = 0) -> tuple[dict[str, Any], Any]:
@@ -211,19 +216,29 @@ def _concat_encoder_outputs(outputs: Sequence[dict[str, Any]]) -> dict[str, Any]
 
 
 def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], vocab: ActionVocabulary,
-                                horizon: int, pad_token_id: int) -> list[DecodeResult]:
+                                horizon: int, pad_token_id: int, prefixes: Sequence[Any] | None = None
+                                ) -> list[DecodeResult]:
     """All four words are one token: each position is one batched forward; scores, argmax and the next
     tokens stay tensors (no per-step Python over the batch)."""
     import torch
 
     t0 = time.perf_counter()
-    batch, lengths = collate_prefills(prefills, pad_token_id)
-    device = batch["input_ids"].device
-    b = int(batch["input_ids"].shape[0])
-    padded = bool((lengths != lengths.max()).any())
     kw = cache_kwarg(model)
     with torch.inference_mode():
-        out = model(**batch, use_cache=True, logits_to_keep=1)
+        if prefixes is not None:
+            from .prefix_cache import prefill_with_prefixes
+
+            out, full_mask, lengths = prefill_with_prefixes(model, prefills, prefixes, pad_token_id, kw)
+            padded = not bool(full_mask.all())
+            batch = {"attention_mask": full_mask,
+                     "position_ids": torch.stack([p["position_ids"].amax(dim=2)[:, 0] for p in prefills], dim=1)
+                     .unsqueeze(2)}  # (3, B, 1): each sample's largest position, all _rope_deltas reads
+        else:
+            batch, lengths = collate_prefills(prefills, pad_token_id)
+            padded = bool((lengths != lengths.max()).any())
+            out = model(**batch, use_cache=True, logits_to_keep=1)
+        b = int(lengths.shape[0])
+        device = out.logits.device
         cache = output_cache(out)
         logp = _log_softmax(out.logits[:, -1])
         t1 = time.perf_counter()

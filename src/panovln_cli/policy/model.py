@@ -47,7 +47,7 @@ GEOMETRY_FILE = "geometry.safetensors"
 FORMAT = "panovln-policy"
 VERSION = 1
 ROPE_MEMO_SIZE = 512
-RUNTIME_FIELDS = ("device", "dtype", "attn_implementation", "history_cache", "cpu_threads")
+RUNTIME_FIELDS = ("device", "dtype", "attn_implementation", "history_cache", "prefix_cache", "cpu_threads")
 
 
 def _policy_cfg(cfg: Any) -> PolicyConfig:
@@ -106,6 +106,7 @@ class PanoVLNPolicy:
         self.source = source
         self.vocab = ActionVocabulary.from_tokenizer(network.backbone.tokenizer)
         self.cache = HistoryFeatureCache(enabled=bool(cfg.history_cache))
+        self.prefixes = _prefix_cache(network, cfg, self.vocab)
         self.calls = 0
         self._rope_memo: OrderedDict = OrderedDict()  # prompt layout -> M-RoPE position ids
         if cfg.observation == "perspective" and network.uses_geometry:
@@ -197,7 +198,11 @@ class PanoVLNPolicy:
 
     # ------------------------------------------------------------------ the Policy protocol
     def reset(self, episode: Any = None, sim: Any = None) -> None:
+        from .history_cache import episode_key
+
         self.cache.reset(episode)
+        if self.prefixes is not None:
+            self.prefixes.reset(episode_key(episode))
         self.calls = 0
 
     @property
@@ -221,6 +226,8 @@ class PanoVLNPolicy:
             raise ValueError(f"plan_batch needs one input per episode, got episode ids {ids}")
         # every episode of the batch keeps its cache bucket
         self.cache.max_episodes = max(self.cache.max_episodes, 2 * len(inputs))
+        if self.prefixes is not None:
+            self.prefixes.max_episodes = max(self.prefixes.max_episodes, 2 * len(inputs))
         with torch_threads(self.cpu_threads):
             return self._plan_batch(inputs)
 
@@ -322,8 +329,14 @@ class PanoVLNPolicy:
             pad = getattr(net.backbone.tokenizer, "pad_token_id", None)
             if pad is None or int(pad) == net.backbone.image_token_id:  # a pad must never read as an image
                 pad = 0
+            prefixes = None
+            if self.prefixes is not None:
+                from .history_cache import episode_key
+
+                prefixes = [self.prefixes.lookup(net.vlm, episode_key(s["inp"].episode_id), p)
+                            for s, p in zip(samples, prefills)]
             results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
-                                          pad_token_id=int(pad))
+                                          pad_token_id=int(pad), prefixes=prefixes)
         self.calls += len(inputs)
         end = time.perf_counter()
         plans = []
@@ -340,6 +353,15 @@ class PanoVLNPolicy:
             # latency: what this call waited for, from the batch's start (= the call's time when alone)
             plans.append(Plan(res.actions, res.q, latency_s=end - t_start, info=info))
         return plans
+
+
+def _prefix_cache(network: Any, cfg: PolicyConfig, vocab: Any):
+    """The prompt-prefix KV cache (``policy.prefix_cache``) where the model supports it, else ``None``."""
+    from .prefix_cache import PrefixKVCache, supports_prefix_cache
+
+    if not cfg.prefix_cache or not vocab.single_token or not supports_prefix_cache(network.vlm):
+        return None
+    return PrefixKVCache()
 
 
 def save_module(module: Any, path: str) -> None:

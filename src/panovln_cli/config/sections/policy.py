@@ -87,6 +87,10 @@ class PolicyConfig(Section):
         "(stable across calls, so the history cache reuses frames), "
         "'linspace' = M evenly spaced frames over the window")
     history_cache: bool = Field(True, description="reuse vision features of history frames across calls")
+    prefix_cache: bool = Field(True, description="compute the keys/values of the prompt's text before its first "
+                               "image (system turn + instruction) once per episode and prefill only the rest "
+                               "(policy/prefix_cache.py; full-attention models only, same plans within float "
+                               "tolerance)")
     image_min_pixels: int | None = Field(IMAGE_MIN_PIXELS, ge=1, description="processor min pixels (None: the model's)")
     image_max_pixels: int | None = Field(IMAGE_MAX_PIXELS, ge=1, description="processor max pixels (None: the model's)")
     cpu_threads: int | None = Field(None, ge=1, description="torch threads during a CPU policy call "
