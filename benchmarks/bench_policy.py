@@ -101,16 +101,17 @@ class CallRecorder:
     def __init__(self, policy):
         from panovln_cli.policy import decoding
 
-        self.policy, self.images, self.prefills, self.results = policy, [], [], []
+        self.policy, self.images, self.prefills, self.results, self.prefixes = policy, [], [], [], []
         self._enc, self._dec, self._mod = policy.network.encode_each, decoding.greedy_decode_batch, decoding
 
         def enc(images):
             self.images.append(list(images))
             return self._enc(images)
 
-        def dec(model, prefills, vocab, horizon, pad_token_id=0):
-            res = self._dec(model, prefills, vocab, horizon, pad_token_id)
+        def dec(model, prefills, vocab, horizon, pad_token_id=0, prefixes=None):
+            res = self._dec(model, prefills, vocab, horizon, pad_token_id, prefixes)
             self.prefills.append(list(prefills))
+            self.prefixes.append(list(prefixes) if prefixes else [None] * len(prefills))
             self.results.append(res)
             return res
 
@@ -118,8 +119,8 @@ class CallRecorder:
         decoding.greedy_decode_batch = dec
 
     def take(self):
-        out = (self.images, self.prefills, self.results)
-        self.images, self.prefills, self.results = [], [], []
+        out = (self.images, self.prefills, self.results, self.prefixes)
+        self.images, self.prefills, self.results, self.prefixes = [], [], [], []
         return out
 
     def close(self):
@@ -127,11 +128,14 @@ class CallRecorder:
         self._mod.greedy_decode_batch = self._dec
 
 
-def bare_seconds(policy, encode, images, prefill, actions) -> float:
-    """The model's own work of one call: vision tower, prefill, H − 1 cached single-word forwards."""
+def bare_seconds(policy, encode, images, prefill, actions, prefix=None) -> float:
+    """The model's own work of one call: vision tower, prefill, H − 1 cached single-word forwards.
+    With the call's cached text ``prefix`` (``policy.prefix_cache``) the prefill is the rest of the
+    prompt on top of it, as in the call."""
     import torch
 
     from panovln_cli.policy.decoding import cache_kwarg, output_cache
+    from panovln_cli.policy.prefix_cache import prefill_with_prefixes
 
     vlm, vocab = policy.network.vlm, policy.vocab
     kw = cache_kwarg(vlm)
@@ -140,9 +144,13 @@ def bare_seconds(policy, encode, images, prefill, actions) -> float:
         t0 = time.perf_counter()
         for imgs in images:
             encode(imgs)
-        out = vlm(**prefill, use_cache=True, logits_to_keep=1)
+        if prefix is not None:
+            out, _, _ = prefill_with_prefixes(vlm, [prefill], [prefix], 0, kw)
+            pos = prefill["position_ids"].amax().view(1, 1, 1) + 1
+        else:
+            out = vlm(**prefill, use_cache=True, logits_to_keep=1)
+            pos = prefill["input_ids"].shape[1] + vlm.model.rope_deltas.view(1, 1, 1)
         cache = output_cache(out)
-        pos = prefill["input_ids"].shape[1] + vlm.model.rope_deltas.view(1, 1, 1)
         for i, ids in enumerate(steps):
             out = vlm(input_ids=ids, use_cache=True, logits_to_keep=1, position_ids=(pos + i).expand(3, 1, 1),
                       **{kw: cache})
@@ -173,9 +181,10 @@ def overhead(args) -> None:
             t0 = time.perf_counter()
             plan = policy.plan(inp)
             call = time.perf_counter() - t0
-            images, prefills, _ = rec.take()
+            images, prefills, _, prefixes = rec.take()
             with torch_threads(policy.cpu_threads):
-                bare = min(bare_seconds(policy, rec._enc, images, prefills[0][0], plan.actions) for _ in range(2))
+                bare = min(bare_seconds(policy, rec._enc, images, prefills[0][0], plan.actions, prefixes[0][0])
+                           for _ in range(2))
             if n >= 3:  # warm-up calls left out
                 calls.append(call)
                 bares.append(bare)

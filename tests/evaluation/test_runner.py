@@ -149,6 +149,32 @@ def test_a_policy_that_needs_depth_gets_the_current_range_panorama():
     EpisodeRunner(PlaneSim(), other, CGE(), c).run(make_episode(3))  # RGB policies: no depth
 
 
+def test_a_depth_policy_gets_rgb_and_depth_of_a_new_pose_from_one_cast():
+    """The current frame and its range panorama come from one render (twice as many before); a
+    frame already memoised by pose gets its depth from a depth render of its own."""
+    class DepthPolicy(LookingPolicy):
+        needs_depth = True
+
+        def plan(self, inp):
+            self.seen.append(float(inp.depth[0, 0]))
+            return one_hot_plan([2, 3] * 3, 0.99) if len(self.seen) < 3 else one_hot_plan([0] * 6, 0.9)
+
+    c = cfg("sim.erp_height=8")
+    sim, pol = PlaneSim(), DepthPolicy()
+    rec = EpisodeRunner(sim, pol, CGE(), c).run(make_episode(3))
+    # turns only: every call is at the start position, so calls 2 and 3 find its frame in the pose memo
+    assert rec["calls"] == 3 and pol.seen == [pytest.approx(2.0 + rec["positions"][0][0])] * 3
+    assert sim.renders == rec["renders"]  # no render of depth alone
+    sim2, pol2 = PlaneSim(), DepthPolicy()
+    runner = EpisodeRunner(sim2, pol2, CGE(), c)
+    assert runner.depth_with_rgb
+    es = runner.start(make_episode(3))
+    inp = runner.policy_input(es)
+    assert sim2.renders == 1 and inp.observation.shape[:2] == inp.depth.shape[:2] == (8, 16)
+    runner.policy_input(es)  # the same pose again: the RGB frame is memoised, the depth is the one cast with it
+    assert sim2.renders == 1
+
+
 def test_panoramas_are_rendered_at_the_size_the_policy_declares():
     """Issue 16 item 16: a policy with a geometry encoder declares ``render_size`` (PanoVGGT 1036x518)
     and the runner renders there instead of at sim.erp_height (which the encoder would see upsampled);

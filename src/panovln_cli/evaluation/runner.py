@@ -110,6 +110,7 @@ class EpisodeState:
     stopped: bool = False
     call: int = 0
     render_s: float = 0.0
+    depth_at: tuple[Any, np.ndarray] | None = None  # (pose key, range panorama) cast with its RGB frame
 
 
 class EpisodeRunner:
@@ -131,6 +132,9 @@ class EpisodeRunner:
         # panoramas at sim.erp_height, or at the size the policy declares (its geometry encoder's
         # input, 1036x518); the policy downsizes its VLM images from the same render
         self.erp_height = policy_render_height(policy, cfg.sim.erp_height)
+        # a depth-reading policy's range panorama comes from the same ray cast as its RGB frame
+        self.depth_with_rgb = bool(getattr(policy, "needs_depth", False) and cfg.policy.observation != "perspective"
+                                   and self.erp_height == int(cfg.sim.erp_height))
         self.render_s = 0.0
         self._bound: EpisodeState | None = None  # the episode the simulator is set up for
 
@@ -145,6 +149,13 @@ class EpisodeRunner:
             obs = self.sim.render_erp(self.erp_height, depth=False, state=state)
         self.render_s += time.perf_counter() - t0
         return obs.rgb
+
+    def render_rgb_depth(self, state: Any) -> tuple[np.ndarray, np.ndarray]:
+        """RGB and range panoramas at ``state`` from one ray cast (the same pixels as two renders)."""
+        t0 = time.perf_counter()
+        obs = self.sim.render_erp(self.erp_height, depth=True, state=state)
+        self.render_s += time.perf_counter() - t0
+        return obs.rgb, obs.depth
 
     def render_depth(self, state: Any) -> np.ndarray:
         """The range panorama at ``state`` (policies whose geometry encoder is ``depth``)."""
@@ -168,7 +179,11 @@ class EpisodeRunner:
             if self.sim.scene_id != es.episode.scene_id:
                 self.bind(es)
             before = self.render_s
-            frame = self.render(state)
+            if self.depth_with_rgb:
+                frame, depth = self.render_rgb_depth(state)
+                es.depth_at = (pose_key(state), depth)
+            else:
+                frame = self.render(state)
             es.render_s += self.render_s - before
             return frame
         return render
@@ -214,9 +229,13 @@ class EpisodeRunner:
             obs = EMPTY_FRAME
         depth = None
         if getattr(self.policy, "needs_depth", False):
-            before = self.render_s
-            depth = self.render_depth(es.states[-1])
-            es.render_s += self.render_s - before
+            key = pose_key(es.states[-1])
+            if es.depth_at is not None and key is not None and es.depth_at[0] == key:
+                depth = es.depth_at[1]  # cast with the current frame just now
+            else:
+                before = self.render_s
+                depth = self.render_depth(es.states[-1])
+                es.render_s += self.render_s - before
         return PolicyInput(instruction=es.episode.instruction_text, step=len(es.actions), observation=obs,
                            history=es.history, episode_id=str(es.episode.episode_id), state=es.states[-1],
                            depth=depth)
