@@ -157,3 +157,46 @@ def test_batched_decode_with_multi_token_words_falls_back_to_one_sample_at_a_tim
     for p, b in zip(prefills, batch):
         ref = sequence_word_scores(bb.model, p, v, b.actions)
         assert np.allclose(b.scores, ref, atol=1e-4)
+
+
+def test_gate_stop_replaces_only_stops_below_the_confidence():
+    from panovln_cli.policy.decoding import gate_stop
+
+    # rows: confident stop (q ~ 0.88), weak stop (q ~ 0.3 > each other word's), a forward
+    scores = torch.log(torch.tensor([[0.88, 0.04, 0.04, 0.04], [0.30, 0.20, 0.25, 0.25], [0.1, 0.7, 0.1, 0.1]]))
+    choice = scores.argmax(dim=1)
+    assert gate_stop(scores, choice, 0.0).tolist() == [0, 0, 1]
+    assert gate_stop(scores, choice, 0.5).tolist() == [0, 2, 1]  # the best other word; ties: the first
+    assert gate_stop(scores, choice, 0.9).tolist() == [1, 2, 1]
+
+
+class _StopBiased(torch.nn.Module):
+    """The tiny model with ``bias`` added to the stop word's logits (a random model rarely stops)."""
+
+    def __init__(self, m, ids, bias):
+        super().__init__()
+        self.m, self.ids, self.bias = m, ids, bias
+        self.model, self.config = m.model, m.config
+
+    def forward(self, input_ids=None, cache=None, **kw):
+        out = self.m(input_ids=input_ids, cache=cache, **kw)
+        out.logits[..., self.ids] += self.bias
+        return out
+
+
+@pytest.mark.parametrize("batched", [True, False])
+def test_a_stop_gate_of_one_never_stops_and_q_stays_eq2(setup, batched):
+    from panovln_cli.policy.decoding import _greedy_decode_one, greedy_decode_batch
+
+    bb, prefill = setup
+    v = ActionVocabulary.from_tokenizer(bb.tokenizer)
+    model = _StopBiased(bb.model, [v.first[0][0], v.later[0][0]], 4.0)  # the random model, made to stop
+    plain = greedy_decode(model, prefill, v, PREDICTION_HORIZON)
+    gated = (greedy_decode_batch(model, [prefill], v, PREDICTION_HORIZON, min_stop_q=0.999999)[0] if batched
+             else _greedy_decode_one(model, prefill, v, PREDICTION_HORIZON, min_stop_q=0.999999))
+    assert "stop" in plain.actions and "stop" not in gated.actions
+    first_stop = next((i for i, a in enumerate(plain.actions) if a == "stop"), None)
+    k = PREDICTION_HORIZON if first_stop is None else first_stop
+    assert gated.actions[:k] == plain.actions[:k]  # identical up to the first gated stop
+    np.testing.assert_allclose(gated.q, normalise_over_actions(gated.scores))
+    assert np.allclose(gated.scores[: k + 1], plain.scores[: k + 1], atol=1e-5)

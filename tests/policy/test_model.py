@@ -257,3 +257,17 @@ def test_encode_each_in_one_or_several_tower_calls_equals_encoding_each_image_al
         assert a.grid_thw == b.grid_thw == c.grid_thw
         assert torch.equal(a.merged, b.merged) and torch.equal(a.merged, c.merged)
     assert together[0].merged.untyped_storage().nbytes() == together[0].merged.numel() * 4
+
+
+def test_a_checkpoints_stop_gate_applies_unless_the_run_sets_one(policy, tmp_path):
+    """``policy.stop_min_confidence`` is saved with the checkpoint; a run's value overrides it, 0 turns it off."""
+    from panovln_cli.policy.model import PanoVLNPolicy
+
+    ckpt = tmp_path / "gated"
+    gated = PanoVLNPolicy(policy.network, policy.cfg.model_copy(update={"stop_min_confidence": 0.6}))
+    gated.save_pretrained(str(ckpt))
+    assert make_policy("panovln", _cfg(), checkpoint=str(ckpt)).cfg.stop_min_confidence == 0.6
+    assert make_policy("panovln", _cfg("policy.stop_min_confidence=0.8"), checkpoint=str(ckpt)).cfg.stop_min_confidence == 0.8
+    assert make_policy("panovln", _cfg("policy.stop_min_confidence=0"), checkpoint=str(ckpt)).cfg.stop_min_confidence == 0
+    with pytest.raises(Exception, match="stop_min_confidence"):
+        _cfg("policy.stop_min_confidence=1.5")

@@ -81,6 +81,20 @@ def _log_softmax(logits) -> Any:
     return torch.log_softmax(logits.float(), dim=-1)
 
 
+def gate_stop(scores, choice, min_stop_q: float):
+    """``choice`` (argmax of the (B, 4) word scores) with each ``stop`` whose q (Eq. 2, softmax over the
+    four words) is below ``min_stop_q`` replaced by the best other word (``policy.stop_min_confidence``)."""
+    import torch
+
+    if min_stop_q <= 0:
+        return choice
+    stop = ACTIONS.index("stop")
+    q_stop = torch.softmax(scores.double(), dim=1)[:, stop]
+    others = scores.clone()
+    others[:, stop] = float("-inf")
+    return torch.where((choice == stop) & (q_stop < min_stop_q), others.argmax(dim=1), choice)
+
+
 _CACHE_KWARG: dict[type, str] = {}
 
 
@@ -141,26 +155,31 @@ def _step(model, tokens: tuple[int, ...], cache, device) -> tuple[Any, Any]:
     return _log_softmax(out.logits[0]), output_cache(out)
 
 
-def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int) -> DecodeResult:
+def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int,
+                  min_stop_q: float = 0.0) -> DecodeResult:
     """Prefill the prompt (``prefill`` = forward kwargs) and decode ``horizon`` action words greedily."""
-    return greedy_decode_batch(model, [prefill], vocab, horizon)[0]
+    return greedy_decode_batch(model, [prefill], vocab, horizon, min_stop_q=min_stop_q)[0]
 
 
 def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: ActionVocabulary, horizon: int,
-                        pad_token_id: int = 0, prefixes: Sequence[Any] | None = None) -> list[DecodeResult]:
+                        pad_token_id: int = 0, prefixes: Sequence[Any] | None = None,
+                        min_stop_q: float = 0.0) -> list[DecodeResult]:
     """:func:`greedy_decode` of several prompts at once: one left-padded prefill and one forward per
     position for the whole batch (single-token action words; each sample gets the result it would get
     alone, within float tolerance). Multi-token words are decoded one sample at a time.
 
     ``prefixes``: per prompt, the cached keys/values of its text prefix (:mod:`.prefix_cache`), so only
-    the rest is prefilled; used when every prompt has one (and the words are single tokens)."""
+    the rest is prefilled; used when every prompt has one (and the words are single tokens).
+
+    ``min_stop_q`` > 0: a ``stop`` whose q is below it is replaced by the best other word (:func:`gate_stop`;
+    0 = plain greedy, the paper)."""
     if not prefills:
         return []
     if not vocab.single_token or (len(prefills) > 1 and not hasattr(getattr(model, "model", None), "rope_deltas")):
-        return [_greedy_decode_one(model, p, vocab, horizon) for p in prefills]
+        return [_greedy_decode_one(model, p, vocab, horizon, min_stop_q) for p in prefills]
     if prefixes is not None and (len(prefixes) != len(prefills) or any(p is None for p in prefixes)):
         prefixes = None
-    return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id, prefixes)
+    return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id, prefixes, min_stop_q)
 
 
 def collate_prefills(prefills: Sequence[dict[str, Any]], pad_token_id: int = 0) -> tuple[dict[str, Any], Any]:
@@ -216,8 +235,8 @@ def _concat_encoder_outputs(outputs: Sequence[dict[str, Any]]) -> dict[str, Any]
 
 
 def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], vocab: ActionVocabulary,
-                                horizon: int, pad_token_id: int, prefixes: Sequence[Any] | None = None
-                                ) -> list[DecodeResult]:
+                                horizon: int, pad_token_id: int, prefixes: Sequence[Any] | None = None,
+                                min_stop_q: float = 0.0) -> list[DecodeResult]:
     """All four words are one token: each position is one batched forward; scores, argmax and the next
     tokens stay tensors (no per-step Python over the batch)."""
     import torch
@@ -251,15 +270,17 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
         mask = batch["attention_mask"] if padded else None
         cand = [torch.tensor([c[0] for c in vocab.candidates(i)], dtype=torch.long, device=device)
                 for i in range(min(horizon, 2))]
-        rows = []
+        rows, choices = [], []
         forwards = 1
         for i in range(horizon):
             ids_i = cand[min(i, 1)]
             scores = logp.index_select(1, ids_i)  # (B, 4)
             rows.append(scores)
+            choice = gate_stop(scores, scores.argmax(dim=1), min_stop_q)
+            choices.append(choice)
             if i == horizon - 1:
                 break
-            nxt = ids_i[scores.argmax(dim=1)].view(b, 1)
+            nxt = ids_i[choice].view(b, 1)
             step_kw: dict[str, Any] = {kw: cache}
             if deltas is not None:
                 step_kw["position_ids"] = (pos + i).view(1, b, 1).expand(3, b, 1)
@@ -272,16 +293,18 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
             forwards += 1
     t2 = time.perf_counter()
     scores_all = torch.stack(rows, dim=1).double().cpu().numpy()  # (B, H, 4)
+    chosen = torch.stack(choices, dim=1).cpu().numpy()  # (B, H)
     timing = {"prefill_s": t1 - t0, "decode_s": t2 - t1, "total_s": t2 - t0, "batch": b}
     results = []
     for k in range(b):
         sc = scores_all[k]
-        acts = [ACTIONS[int(j)] for j in np.argmax(sc, axis=1)]
+        acts = [ACTIONS[int(j)] for j in chosen[k]]
         results.append(DecodeResult(acts, normalise_over_actions(sc), sc, dict(timing), forwards))
     return results
 
 
-def _greedy_decode_one(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int) -> DecodeResult:
+def _greedy_decode_one(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int,
+                       min_stop_q: float = 0.0) -> DecodeResult:
     """One prompt, any tokenisation of the words: a multi-token word is scored whole on a copy of the cache."""
     import torch
 
@@ -307,7 +330,8 @@ def _greedy_decode_one(model: Any, prefill: dict[str, Any], vocab: ActionVocabul
                     s += float(sum(lp[k, toks[k + 1]] for k in range(len(toks) - 1)))
                     states[a] = (lp[-1], c)
                 scores[i, a] = s
-            best = int(np.argmax(scores[i]))
+            row = torch.from_numpy(scores[i:i + 1])
+            best = int(gate_stop(row, row.argmax(dim=1), min_stop_q)[0])
             actions.append(ACTIONS[best])
             if i == horizon - 1:
                 break

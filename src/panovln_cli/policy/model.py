@@ -133,6 +133,8 @@ class PanoVLNPolicy:
         data = dict(meta["policy"])
         if runtime is not None:
             data.update({k: getattr(runtime, k) for k in RUNTIME_FIELDS})
+            if runtime.stop_min_confidence is not None:  # set at run time: overrides the checkpoint's
+                data["stop_min_confidence"] = runtime.stop_min_confidence
         try:
             pcfg = PolicyConfig(**data)
         except Exception as e:
@@ -336,7 +338,8 @@ class PanoVLNPolicy:
                 prefixes = [self.prefixes.lookup(net.vlm, episode_key(s["inp"].episode_id), p)
                             for s, p in zip(samples, prefills)]
             results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
-                                          pad_token_id=int(pad), prefixes=prefixes)
+                                          pad_token_id=int(pad), prefixes=prefixes,
+                                          min_stop_q=float(self.cfg.stop_min_confidence or 0.0))
         self.calls += len(inputs)
         end = time.perf_counter()
         plans = []

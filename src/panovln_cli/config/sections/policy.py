@@ -98,6 +98,10 @@ class PolicyConfig(Section):
     perspective_current_size: tuple[int, int] = PERSPECTIVE_CURRENT_SIZE
     perspective_history_size: tuple[int, int] = PERSPECTIVE_HISTORY_SIZE
     decoding: Literal["greedy"] = "greedy"
+    stop_min_confidence: float | None = Field(None, ge=0, lt=1, description="decode 'stop' only where its q "
+                                              "(Eq. 2) is at least this, else the best other action (a stop "
+                                              "calibration lever, not in the paper); None: the checkpoint's "
+                                              "setting (plain greedy when it has none), 0: plain greedy")
     geometry: GeometryConfig = GeometryConfig()
     progress_head: bool = Field(False, description="an auxiliary linear head on the hidden state that predicts "
                                 "the first action, trained to estimate route progress (train.progress_weight); a "
