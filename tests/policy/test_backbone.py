@@ -16,13 +16,7 @@ from panovln_cli.policy.prompt import render_prompt
 from panovln_cli.policy.tiny_tokenizer import SPECIAL_TOKENS, build_tiny_tokenizer
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """Tiny models run fastest single-threaded on a shared CPU (what the policy itself does)."""
-    from panovln_cli.policy.model import torch_threads
-
-    with torch_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 @pytest.fixture(scope="module", params=["qwen3_5", "qwen3_vl", "qwen2_5_vl"])

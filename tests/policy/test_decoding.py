@@ -14,13 +14,7 @@ from panovln_cli.policy.decoding import ActionVocabulary, greedy_decode, sequenc
 from panovln_cli.policy.inputs import build_call_inputs
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """Tiny models run fastest single-threaded on a shared CPU (what the policy itself does)."""
-    from panovln_cli.policy.model import torch_threads
-
-    with torch_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _setup(kind: str):

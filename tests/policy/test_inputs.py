@@ -22,13 +22,7 @@ from panovln_cli.policy.decoding import ActionVocabulary
 from panovln_cli.policy.image_processing import token_grid
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """Tiny models run fastest single-threaded on a shared CPU (what the policy itself does)."""
-    from panovln_cli.policy.model import torch_threads
-
-    with torch_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 @pytest.fixture(scope="module")

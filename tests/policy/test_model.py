@@ -16,13 +16,7 @@ from panovln_cli.policy.base import ListHistory, Plan, Policy, PolicyInput, make
 from panovln_cli.policy.model import FUSION_FILE, GEOMETRY_FILE, POLICY_FILE, PanoVLNPolicy
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    """Tiny models run fastest single-threaded on a shared CPU (what the policy itself does)."""
-    from panovln_cli.policy.model import torch_threads
-
-    with torch_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _cfg(*overrides):

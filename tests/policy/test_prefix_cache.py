@@ -19,12 +19,7 @@ from panovln_cli.policy.prefix_cache import (
 )
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    from panovln_cli.policy.model import torch_threads
-
-    with torch_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _backbone(kind: str):

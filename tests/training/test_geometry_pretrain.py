@@ -23,12 +23,7 @@ from panovln_cli.training import geometry_pretrain as gp
 SMALL = PanoVGGTConfig.tiny().with_image_size(28, 56)  # a 2×4 grid: fast
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    from panovln_cli.policy.model import torch_threads
-
-    with torch_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _pairs(n=4, h=28, w=56, seed=0) -> gp.DepthPairs:
