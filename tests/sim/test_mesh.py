@@ -58,6 +58,26 @@ def test_turning_is_exactly_15_degrees(wall_sim):
     assert r.stopped and not r.collided
 
 
+def test_a_recorded_state_set_back_continues_bit_exactly(wall_sim):
+    """Batched evaluation puts the shared simulator back into each episode's last state between its
+    steps; the episode must go on exactly as if it had never left (quaternion -> heading is not exact)."""
+    def walk(detour: bool):
+        wall_sim.reset([-3, 0, -3], [0, 0, 0, 1])
+        out = []
+        for a in [LEFT, LEFT, FORWARD, RIGHT, FORWARD, LEFT, LEFT, LEFT, FORWARD] * 3:
+            st = wall_sim.step(a).state
+            if detour:
+                wall_sim.set_state(AgentState.from_heading([3, 0, 3], 1.0))  # another episode's turn
+                wall_sim.set_state(st)
+            out.append((st.position.tobytes(), st.rotation.tobytes()))
+        return out, st
+
+    ref, last = walk(False)
+    assert walk(True)[0] == ref
+    rebuilt = AgentState(last.position, last.rotation)  # from a record's quaternion: heading within 1e-12
+    assert rebuilt.heading == pytest.approx(last.heading, abs=1e-12) and rebuilt == last
+
+
 def test_forward_moves_a_quarter_metre_along_the_heading(wall_sim):
     wall_sim.set_state(AgentState.from_heading([-3, 0, 0], math.pi / 2))  # faces -X
     r = wall_sim.step(FORWARD)

@@ -30,14 +30,18 @@ def finite_point(p: Any) -> np.ndarray | None:
 class AgentState:
     position: np.ndarray  # (3,) metres, on the floor (the agent's base)
     rotation: np.ndarray  # (4,) quaternion [x, y, z, w]
+    # the exact heading a state was made from (from_heading): quaternion -> heading is not bit-exact,
+    # so a simulator put back into a recorded state (batched evaluation) continues exactly as if it
+    # had never left it
+    heading_rad: float | None = field(default=None, compare=False, repr=False)
 
     @property
     def heading(self) -> float:
-        return quat_to_heading(self.rotation)
+        return self.heading_rad if self.heading_rad is not None else quat_to_heading(self.rotation)
 
     @staticmethod
     def from_heading(position: Sequence[float], heading: float) -> AgentState:
-        return AgentState(np.asarray(position, dtype=np.float64), heading_to_quat(heading))
+        return AgentState(np.asarray(position, dtype=np.float64), heading_to_quat(heading), float(heading))
 
 
 @dataclass(frozen=True)
