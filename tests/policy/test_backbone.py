@@ -15,7 +15,6 @@ from panovln_cli.policy.processors import make_image_processor
 from panovln_cli.policy.prompt import render_prompt
 from panovln_cli.policy.tiny_tokenizer import SPECIAL_TOKENS, build_tiny_tokenizer
 
-
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 

@@ -13,7 +13,6 @@ from panovln_cli.policy.backbone import build_tiny_backbone
 from panovln_cli.policy.decoding import ActionVocabulary, greedy_decode, sequence_word_scores
 from panovln_cli.policy.inputs import build_call_inputs
 
-
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 

@@ -21,7 +21,6 @@ from panovln_cli.policy.backbone import build_tiny_backbone
 from panovln_cli.policy.decoding import ActionVocabulary
 from panovln_cli.policy.image_processing import token_grid
 
-
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 

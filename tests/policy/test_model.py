@@ -15,7 +15,6 @@ from panovln_cli.errors import DataError
 from panovln_cli.policy.base import ListHistory, Plan, Policy, PolicyInput, make_policy
 from panovln_cli.policy.model import FUSION_FILE, GEOMETRY_FILE, POLICY_FILE, PanoVLNPolicy
 
-
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 

@@ -18,7 +18,6 @@ from panovln_cli.policy.prefix_cache import (
     text_prefix_length,
 )
 
-
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
