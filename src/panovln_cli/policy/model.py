@@ -37,13 +37,19 @@ from ..config.sections.policy import PolicyConfig
 from ..errors import ConfigError, DataError
 from ..fileio import atomic_write_json, read_json
 from .base import Plan, PolicyInput
+from .network_build import (  # noqa: F401  (the file names are part of this module's checkpoint API)
+    FUSION_FILE,
+    GEOMETRY_FILE,
+    POLICY_FILE,
+    PROGRESS_FILE,
+    build_network,
+    load_module,
+    save_module,
+)
+from .prefix_cache import make_prefix_cache
 
 log = logging.getLogger(__name__)
 
-POLICY_FILE = "panovln_policy.json"
-FUSION_FILE = "fusion.safetensors"
-PROGRESS_FILE = "progress_head.safetensors"  # policy.progress_head (training-only auxiliary)
-GEOMETRY_FILE = "geometry.safetensors"
 FORMAT = "panovln-policy"
 VERSION = 1
 ROPE_MEMO_SIZE = 512
@@ -67,14 +73,6 @@ def torch_threads(n: int | None):
     finally:
         if n is not None and n != old:
             torch.set_num_threads(old)
-
-
-def _seeded(seed: int, fn):
-    import torch
-
-    with torch.random.fork_rng(devices=[]):
-        torch.manual_seed(seed)
-        return fn()
 
 
 def _not_a_checkpoint(path: str) -> DataError:
@@ -106,7 +104,7 @@ class PanoVLNPolicy:
         self.source = source
         self.vocab = ActionVocabulary.from_tokenizer(network.backbone.tokenizer)
         self.cache = HistoryFeatureCache(enabled=bool(cfg.history_cache))
-        self.prefixes = _prefix_cache(network, cfg, self.vocab)
+        self.prefixes = make_prefix_cache(network, cfg, self.vocab)
         self.calls = 0
         self._rope_memo: OrderedDict = OrderedDict()  # prompt layout -> M-RoPE position ids
         if cfg.observation == "perspective" and network.uses_geometry:
@@ -356,66 +354,3 @@ class PanoVLNPolicy:
             # latency: what this call waited for, from the batch's start (= the call's time when alone)
             plans.append(Plan(res.actions, res.q, latency_s=end - t_start, info=info))
         return plans
-
-
-def _prefix_cache(network: Any, cfg: PolicyConfig, vocab: Any):
-    """The prompt-prefix KV cache (``policy.prefix_cache``) where the model supports it, else ``None``."""
-    from .prefix_cache import PrefixKVCache, supports_prefix_cache
-
-    if not cfg.prefix_cache or not vocab.single_token or not supports_prefix_cache(network.vlm):
-        return None
-    return PrefixKVCache()
-
-
-def save_module(module: Any, path: str) -> None:
-    """A module's state dict as one safetensors file (fusion, geometry encoder, progress head)."""
-    from safetensors.torch import save_file
-
-    save_file({k: v.detach().contiguous().cpu() for k, v in module.state_dict().items()}, path)
-
-
-def load_module(module: Any, path: str, device: Any) -> None:
-    """The inverse of :func:`save_module`, onto ``device``."""
-    from safetensors.torch import load_file
-
-    module.load_state_dict(load_file(path, device=str(device)))
-
-
-def build_network(pcfg: PolicyConfig, source: str | None = None):
-    """Backbone (+ geometry encoder and fusion unless ``geometry.encoder == none``)."""
-    from .backbone import load_backbone
-    from .network import PanoVLNModel, build_fusion
-
-    backbone = load_backbone(pcfg, source)
-    geom_cfg = pcfg.geometry
-    geometry = fusion = None
-    if geom_cfg.encoder != "none":
-        from .geometry import build_geometry_encoder
-
-        gfile = os.path.join(source, GEOMETRY_FILE) if source else None
-        have_weights = bool(gfile and os.path.isfile(gfile))
-        if have_weights:
-            geom_cfg = geom_cfg.model_copy(update={"pretrained": False})
-        geometry = _seeded(pcfg.seed + 1, lambda: build_geometry_encoder(geom_cfg, device=backbone.device,
-                                                                         dtype=backbone.dtype))
-        if have_weights:
-            load_module(geometry, gfile, backbone.device)
-        fusion = _seeded(pcfg.seed + 2, lambda: build_fusion(geom_cfg, geometry.feature_dim, backbone.hidden_size,
-                                                             device=backbone.device, dtype=backbone.dtype))
-        ffile = os.path.join(source, FUSION_FILE) if source else None
-        if ffile and os.path.isfile(ffile):
-            load_module(fusion, ffile, backbone.device)
-        elif source and os.path.isfile(os.path.join(source, POLICY_FILE)):
-            raise DataError(f"checkpoint '{source}' has geometry fusion on but no {FUSION_FILE}", where=source)
-    progress = None
-    if pcfg.progress_head:
-        from torch import nn
-
-        progress = _seeded(pcfg.seed + 3, lambda: nn.Linear(backbone.hidden_size, 1).to(
-            device=backbone.device, dtype=backbone.dtype))
-        pfile = os.path.join(source, PROGRESS_FILE) if source else None
-        if pfile and os.path.isfile(pfile):
-            load_module(progress, pfile, backbone.device)
-    net = PanoVLNModel(backbone, geometry, fusion, progress)
-    net.eval()
-    return net

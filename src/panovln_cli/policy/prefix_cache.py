@@ -40,6 +40,13 @@ def supports_prefix_cache(model: Any) -> bool:
     return cfg is not None and (not types or all(t == "full_attention" for t in types))
 
 
+def make_prefix_cache(network: Any, cfg: Any, vocab: Any) -> PrefixKVCache | None:
+    """The cache for a policy (``policy.prefix_cache``) where its model supports it, else ``None``."""
+    if not cfg.prefix_cache or not vocab.single_token or not supports_prefix_cache(network.vlm):
+        return None
+    return PrefixKVCache()
+
+
 def text_prefix_length(prefill: dict[str, Any]) -> int:
     """Tokens before the prompt's first image token (``mm_token_type_ids`` 0), the whole prompt if none."""
     mm = prefill["mm_token_type_ids"][0]

@@ -1,0 +1,77 @@
+"""Assembling the PanoVLN network (backbone, geometry encoder, fusion, progress head) from a policy
+config and, for a checkpoint directory, its weight files; the files' names and (de)serialisation."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from ..config.sections.policy import PolicyConfig
+from ..errors import DataError
+
+POLICY_FILE = "panovln_policy.json"
+FUSION_FILE = "fusion.safetensors"
+PROGRESS_FILE = "progress_head.safetensors"  # policy.progress_head (training-only auxiliary)
+GEOMETRY_FILE = "geometry.safetensors"
+
+
+def _seeded(seed: int, fn):
+    import torch
+
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return fn()
+
+
+def save_module(module: Any, path: str) -> None:
+    """A module's state dict as one safetensors file (fusion, geometry encoder, progress head)."""
+    from safetensors.torch import save_file
+
+    save_file({k: v.detach().contiguous().cpu() for k, v in module.state_dict().items()}, path)
+
+
+def load_module(module: Any, path: str, device: Any) -> None:
+    """The inverse of :func:`save_module`, onto ``device``."""
+    from safetensors.torch import load_file
+
+    module.load_state_dict(load_file(path, device=str(device)))
+
+
+def build_network(pcfg: PolicyConfig, source: str | None = None):
+    """Backbone (+ geometry encoder and fusion unless ``geometry.encoder == none``)."""
+    from .backbone import load_backbone
+    from .network import PanoVLNModel, build_fusion
+
+    backbone = load_backbone(pcfg, source)
+    geom_cfg = pcfg.geometry
+    geometry = fusion = None
+    if geom_cfg.encoder != "none":
+        from .geometry import build_geometry_encoder
+
+        gfile = os.path.join(source, GEOMETRY_FILE) if source else None
+        have_weights = bool(gfile and os.path.isfile(gfile))
+        if have_weights:
+            geom_cfg = geom_cfg.model_copy(update={"pretrained": False})
+        geometry = _seeded(pcfg.seed + 1, lambda: build_geometry_encoder(geom_cfg, device=backbone.device,
+                                                                         dtype=backbone.dtype))
+        if have_weights:
+            load_module(geometry, gfile, backbone.device)
+        fusion = _seeded(pcfg.seed + 2, lambda: build_fusion(geom_cfg, geometry.feature_dim, backbone.hidden_size,
+                                                             device=backbone.device, dtype=backbone.dtype))
+        ffile = os.path.join(source, FUSION_FILE) if source else None
+        if ffile and os.path.isfile(ffile):
+            load_module(fusion, ffile, backbone.device)
+        elif source and os.path.isfile(os.path.join(source, POLICY_FILE)):
+            raise DataError(f"checkpoint '{source}' has geometry fusion on but no {FUSION_FILE}", where=source)
+    progress = None
+    if pcfg.progress_head:
+        from torch import nn
+
+        progress = _seeded(pcfg.seed + 3, lambda: nn.Linear(backbone.hidden_size, 1).to(
+            device=backbone.device, dtype=backbone.dtype))
+        pfile = os.path.join(source, PROGRESS_FILE) if source else None
+        if pfile and os.path.isfile(pfile):
+            load_module(progress, pfile, backbone.device)
+    net = PanoVLNModel(backbone, geometry, fusion, progress)
+    net.eval()
+    return net
