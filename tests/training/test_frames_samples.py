@@ -97,8 +97,9 @@ def test_cache_renders_once_resumes_and_feeds_the_dataset(tmp_path):
     sim = FakeSim()
     eps = {(ep.scene_id, ep.episode_id): ep}
     n = cache.ensure(keys, eps, sim=sim)
-    assert n == len(keys) == sim.renders
-    assert cache.ensure(keys, eps, sim=sim) == 0 and sim.renders == n  # everything cached
+    poses = {k.step for k in keys}
+    assert n == len(keys) > len(poses) == sim.renders  # one render per pose, every size resized from it
+    assert cache.ensure(keys, eps, sim=sim) == 0 and sim.renders == len(poses)  # everything cached
     victim = cache.path(keys[0])
     victim.unlink()
     assert cache.ensure(keys, eps, sim=sim) == 1  # resumable: only the missing frame
@@ -159,7 +160,14 @@ def test_depth_encoder_caches_16bit_range_frames_for_the_current_state(tmp_path)
     assert len(dkeys) == len(samples) and all(k.size == (32, 16) for k in dkeys)
     assert depth_key(samples[0], _cfg()) is None  # no depth frames without the depth encoder
     cache = FrameCache(tmp_path, cfg.sim)
-    cache.ensure(keys, {(ep.scene_id, ep.episode_id): ep}, sim=DepthSim())
+    sim = DepthSim()
+    cache.ensure(keys, {(ep.scene_id, ep.episode_id): ep}, sim=sim)
+    assert sim.renders == len({k.step for k in keys})  # RGB and range of a pose from one ray cast
+    poses = trajectory_poses(ep)
+    for k in keys:  # the same pixels as one render per frame
+        ref = cache.render(DepthSim(), *poses[k.step], k.size, k.mode)
+        got = cache.load(k)
+        assert np.allclose(got, ref, atol=1e-3) if k.mode == "depth" else np.array_equal(got, ref)
     item = TrainDataset(samples, cache, cfg)[[x.step for x in samples].index(3)]
     d = item["depth"]
     assert d.dtype == np.float32 and d.shape == (16, 32)

@@ -150,19 +150,22 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
         barrier(dist)
         if not dist.is_main:
             episodes = load_training_episodes(cfg)
+    from .prep_pool import default_prep_workers
+
+    workers = default_prep_workers(cfg.train.prep_workers, dist.world_size)
     if samples is None:
         samples = build_samples(episodes, cfg)
         if cfg.train.recovery_rollouts > 0:
             from .recovery import load_or_build_recovery
 
-            rec_eps, rec_samples = load_or_build_recovery(cfg, episodes, out, dist, progress)
+            rec_eps, rec_samples = load_or_build_recovery(cfg, episodes, out, dist, progress, workers=workers)
             episodes, samples = list(episodes) + rec_eps, list(samples) + rec_samples
     cache_dir = Path(cfg.train.frame_cache_dir) if cfg.train.frame_cache_dir else out / "frames"
     cache = FrameCache(cache_dir, cfg.sim, perspective_hfov_deg=cfg.policy.perspective_hfov_deg,
                        erp_height=erp_render_height(cfg))
     by_key = {(e.scene_id, str(e.episode_id)): e for e in episodes}
     n = cache.ensure(all_frame_keys(samples, cfg), by_key, rank=dist.rank, world_size=dist.world_size,
-                     progress=progress if dist.is_main else None)
+                     workers=workers, progress=progress if dist.is_main else None)
     log.info("rendered %d new frames into %s", n, cache_dir)
     barrier(dist)
     lengths = {k: len(e.gt_actions) for k, e in by_key.items() if e.gt_actions}

@@ -181,7 +181,6 @@ class FrameCache:
                             fix="run the render pre-pass (FrameCache.ensure) before training") from None
 
     def render(self, sim: Any, position: np.ndarray, heading: float, size: tuple[int, int], mode: str) -> np.ndarray:
-        from ..erp import resize
         from ..sim.base import AgentState
 
         state = AgentState.from_heading(position, heading)
@@ -195,17 +194,49 @@ class FrameCache:
                                          self.sim_cfg.perspective_height, depth=False, state=state)
         else:
             obs = sim.render_erp(self.erp_height, depth=False, state=state)
-        rgb = obs.rgb
+        return self._rgb_at(obs.rgb, size)
+
+    def render_pose(self, sim: Any, position: np.ndarray, heading: float,
+                    keys: Sequence[FrameKey]) -> list[tuple[FrameKey, np.ndarray]]:
+        """The images of ``keys``, all at one pose, from as few ray casts as possible: every RGB ERP
+        size is resized from one render, and the range ERP comes from the same cast when its render
+        height is the RGB one (the same pixels as :meth:`render` per key)."""
+        from ..sim.base import AgentState
+
+        rgb = [k for k in keys if k.mode == "erp"]
+        dep = [k for k in keys if k.mode == "depth"]
+        out: list[tuple[FrameKey, np.ndarray]] = []
+        if len(rgb) + len(dep) > 1:
+            state = AgentState.from_heading(position, heading)
+            one_cast = bool(rgb and dep and self.erp_height == int(self.sim_cfg.erp_height))
+            if rgb:
+                obs = sim.render_erp(self.erp_height, depth=one_cast, state=state)
+                out += [(k, self._rgb_at(obs.rgb, k.size)) for k in rgb]
+            if dep:
+                if not one_cast:
+                    obs = sim.render_erp(self.sim_cfg.erp_height, depth=True, state=state)
+                from ..policy.geometry import depth_input
+
+                out += [(k, depth_input(obs.depth, k.size)) for k in dep]
+            keys = [k for k in keys if k.mode not in ("erp", "depth")]
+        return out + [(k, self.render(sim, position, heading, k.size, k.mode)) for k in keys]
+
+    @staticmethod
+    def _rgb_at(rgb: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+        from ..erp import resize
+
         if (rgb.shape[1], rgb.shape[0]) != tuple(size):
             rgb = resize(rgb, size[0], size[1])
         return np.ascontiguousarray(rgb, dtype=np.uint8)
 
     def ensure(self, keys: Iterable[FrameKey], episodes: dict[tuple[str, str], Any], *, sim: Any = None,
-               rank: int = 0, world_size: int = 1,
+               rank: int = 0, world_size: int = 1, workers: int = 1,
                progress: Callable[[int, int, str], None] | None = None) -> int:
         """Render every missing frame of ``keys`` (this rank's share of the episodes); returns the count.
 
-        ``episodes`` maps (scene_id, episode_id) to the episode."""
+        ``episodes`` maps (scene_id, episode_id) to the episode. ``workers`` > 1 (and no ``sim``
+        given): the episodes are rendered in a pool of that many processes (:mod:`.prep_pool`); the
+        files are the same."""
         by_ep: dict[tuple[str, str], list[FrameKey]] = {}
         for k in keys:
             by_ep.setdefault((k.scene_id, k.episode_id), []).append(k)
@@ -216,21 +247,45 @@ class FrameCache:
         total = sum(len(v) for v in todo.values())
         if total == 0:
             return 0
+        order = sorted(todo, key=lambda e: (str(episodes[e].extra.get("_scenes_dir", "")), e))
+        if workers > 1 and sim is None and len(order) > 1:
+            from . import prep_pool
+
+            chunks = prep_pool.chunked(order, [len(todo[e]) for e in order],
+                                       max(1, min(PREP_CHUNK_FRAMES, total // (4 * workers))))
+            done = 0
+
+            def finished(i: int, n: int) -> None:
+                nonlocal done
+                done += n
+                if progress:
+                    progress(done, total, f"render: {episodes[chunks[i][-1]].scene_id}")
+
+            prep_pool.run_chunks(_render_chunk, [(self, {e: todo[e] for e in c}, {e: episodes[e] for e in c})
+                                                 for c in chunks], workers, self.sim_cfg, finished)
+            return done
         from ..sim.base import SimulatorPerScenesDir
 
-        done = 0
         with SimulatorPerScenesDir(self.sim_cfg) as sims:
-            for e in sorted(todo, key=lambda e: (str(episodes[e].extra.get("_scenes_dir", "")), e)):
-                ep = episodes[e]
-                cur = sim if sim is not None else sims.get(str(ep.extra.get("_scenes_dir", self.sim_cfg.scenes_dir)))
-                if cur.scene_id != ep.scene_id:
-                    cur.load_scene(ep.scene_id)
-                poses = trajectory_poses(ep, cur)
-                for k in todo[e]:
-                    if not 0 <= k.step < len(poses):
-                        raise DataError(f"episode {e} has no state {k.step}", where="training samples")
-                    pos, head = poses[k.step]
-                    img = self.render(cur, pos, head, k.size, k.mode)
+            return self._render_episodes(order, todo, episodes, sims, sim, progress, total)
+
+    def _render_episodes(self, order: Sequence[tuple[str, str]], todo: dict[tuple[str, str], list[FrameKey]],
+                         episodes: dict[tuple[str, str], Any], sims: Any, sim: Any = None,
+                         progress: Callable[[int, int, str], None] | None = None, total: int = 0) -> int:
+        from itertools import groupby
+
+        done = 0
+        for e in order:
+            ep = episodes[e]
+            cur = sim if sim is not None else sims.get(str(ep.extra.get("_scenes_dir", self.sim_cfg.scenes_dir)))
+            if cur.scene_id != ep.scene_id:
+                cur.load_scene(ep.scene_id)
+            poses = trajectory_poses(ep, cur)
+            for step, at_pose in groupby(todo[e], key=lambda k: k.step):
+                if not 0 <= step < len(poses):
+                    raise DataError(f"episode {e} has no state {step}", where="training samples")
+                pos, head = poses[step]
+                for k, img in self.render_pose(cur, pos, head, list(at_pose)):
                     p = self.path(k)
                     p.parent.mkdir(parents=True, exist_ok=True)
                     atomic_write_bytes(p, encode_depth_png(img) if k.mode == "depth" else encode_png(img))
@@ -238,3 +293,14 @@ class FrameCache:
                     if progress:
                         progress(done, total, f"render: {ep.scene_id}")
         return done
+
+
+PREP_CHUNK_FRAMES = 400  # frames per pool task: progress every few seconds, little scheduling overhead
+
+
+def _render_chunk(cache: FrameCache, todo: dict[tuple[str, str], list[FrameKey]],
+                  episodes: dict[tuple[str, str], Any]) -> int:
+    """One pool task of :meth:`FrameCache.ensure`: render ``todo`` with this worker's simulators."""
+    from .prep_pool import worker_sims
+
+    return cache._render_episodes(list(todo), todo, episodes, worker_sims())

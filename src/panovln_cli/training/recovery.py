@@ -73,32 +73,63 @@ def noisy_expert_rollout(sim: Any, episode: Any, rng: np.random.Generator, *, no
 
 
 def recovery_samples(cfg: Any, episodes: list[Any], progress: Callable[[int, int, str], None] | None = None,
-                     rank: int = 0, world_size: int = 1) -> tuple[list[Any], list[TrainSample]]:
-    """Pseudo-episodes and labelled samples of ``train.recovery_rollouts`` noisy roll-outs per episode."""
+                     rank: int = 0, world_size: int = 1, workers: int = 1) -> tuple[list[Any], list[TrainSample]]:
+    """Pseudo-episodes and labelled samples of ``train.recovery_rollouts`` noisy roll-outs per episode.
+
+    ``workers`` > 1: the episodes are rolled out in a pool of that many processes (:mod:`.prep_pool`),
+    in chunks whose results are put back in episode order (the same output as one process)."""
     from ..sim.base import SimulatorPerScenesDir
 
-    t = cfg.train
-    n = int(t.recovery_rollouts)
+    n = int(cfg.train.recovery_rollouts)
     pool = [e for e in episodes if e.gt_actions][rank::world_size]
     if n <= 0 or not pool:
         return [], []
+    total = len(pool) * n
+    if workers > 1 and len(pool) > 1:
+        from . import prep_pool
+
+        chunks = prep_pool.chunked(pool, [1] * len(pool), max(1, min(RECOVERY_CHUNK_EPISODES, len(pool) // (4 * workers))))
+        results: dict[int, tuple[list[Any], list[TrainSample]]] = {}
+
+        def finished(i: int, res: tuple[list[Any], list[TrainSample]]) -> None:
+            results[i] = res
+            if progress:
+                progress(sum(len(r[0]) for r in results.values()), total, "recovery roll-outs")
+
+        prep_pool.run_chunks(_rollout_chunk, [(cfg, c) for c in chunks], workers, cfg.sim, finished)
+        return ([e for i in range(len(chunks)) for e in results[i][0]],
+                [s for i in range(len(chunks)) for s in results[i][1]])
+    with SimulatorPerScenesDir(cfg.sim) as sims:
+        return _rollout_episodes(cfg, pool, sims, progress, total)
+
+
+RECOVERY_CHUNK_EPISODES = 10  # episodes per pool task
+
+
+def _rollout_episodes(cfg: Any, pool: list[Any], sims: Any, progress: Callable[[int, int, str], None] | None = None,
+                      total: int = 0) -> tuple[list[Any], list[TrainSample]]:
+    t = cfg.train
     new_eps: list[Any] = []
     new_samples: list[TrainSample] = []
-    total, done = len(pool) * n, 0
-    with SimulatorPerScenesDir(cfg.sim) as sims:
-        for ep in pool:
-            sim = sims.get(str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir)))
-            for k in range(1, n + 1):
-                rng = np.random.default_rng(stable_seed(int(t.seed), ("recovery", str(ep.episode_id), k)))
-                rec, after = noisy_expert_rollout(sim, ep, rng, noise=float(t.recovery_noise),
-                                                  burst=int(t.recovery_burst), max_steps=int(cfg.eval.max_steps))
-                pe, samples = label_rollout(sim, ep, rec, cfg, k, source=SOURCE, extra_states=after)
-                new_eps.append(pe)
-                new_samples.extend(samples)
-                done += 1
-                if progress:
-                    progress(done, total, "recovery roll-outs")
+    for ep in pool:
+        sim = sims.get(str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir)))
+        for k in range(1, int(t.recovery_rollouts) + 1):
+            rng = np.random.default_rng(stable_seed(int(t.seed), ("recovery", str(ep.episode_id), k)))
+            rec, after = noisy_expert_rollout(sim, ep, rng, noise=float(t.recovery_noise),
+                                              burst=int(t.recovery_burst), max_steps=int(cfg.eval.max_steps))
+            pe, samples = label_rollout(sim, ep, rec, cfg, k, source=SOURCE, extra_states=after)
+            new_eps.append(pe)
+            new_samples.extend(samples)
+            if progress:
+                progress(len(new_eps), total, "recovery roll-outs")
     return new_eps, new_samples
+
+
+def _rollout_chunk(cfg: Any, pool: list[Any]) -> tuple[list[Any], list[TrainSample]]:
+    """One pool task of :func:`recovery_samples`, with this worker's simulators."""
+    from .prep_pool import worker_sims
+
+    return _rollout_episodes(cfg, pool, worker_sims())
 
 
 RECOVERY_FILE = "recovery.rank{rank}.json"
@@ -114,7 +145,7 @@ def recovery_key(cfg: Any, episodes: list[Any], world_size: int) -> dict[str, An
 
 
 def write_recovery_shard(cfg: Any, episodes: list[Any], out: Any, rank: int, world_size: int,
-                         progress: Callable[[int, int, str], None] | None = None) -> Any:
+                         progress: Callable[[int, int, str], None] | None = None, workers: int = 1) -> Any:
     """Roll out this rank's share of the episodes into ``OUT/recovery.rankK.json`` (kept when current)."""
     from dataclasses import asdict
     from pathlib import Path
@@ -126,7 +157,8 @@ def write_recovery_shard(cfg: Any, episodes: list[Any], out: Any, rank: int, wor
     path = Path(out) / RECOVERY_FILE.format(rank=rank)
     if path.is_file() and read_json(path).get("key") == key:
         return path
-    new_eps, new_samples = recovery_samples(cfg, episodes, progress, rank=rank, world_size=world_size)
+    new_eps, new_samples = recovery_samples(cfg, episodes, progress, rank=rank, world_size=world_size,
+                                            workers=workers)
     doc = {"key": key, "samples": [asdict(s) for s in new_samples],
            "rollouts": [{"source_episode": e.episode_id.rsplit("@", 1)[0],
                          "k": int(e.episode_id.rsplit(SOURCE, 1)[1]),
@@ -161,13 +193,14 @@ def read_recovery(cfg: Any, episodes: list[Any], out: Any, world_size: int) -> t
 
 
 def load_or_build_recovery(cfg: Any, episodes: list[Any], out: Any, dist: Any,
-                           progress: Callable[[int, int, str], None] | None = None
+                           progress: Callable[[int, int, str], None] | None = None, workers: int = 1
                            ) -> tuple[list[Any], list[TrainSample]]:
     """The recovery roll-outs of this run: each rank rolls out its share into
     ``OUT/recovery.rankK.json`` (reused on resume when written with the same settings), then every
     rank reads all shards."""
     from .distributed import barrier
 
-    write_recovery_shard(cfg, episodes, out, dist.rank, dist.world_size, progress if dist.is_main else None)
+    write_recovery_shard(cfg, episodes, out, dist.rank, dist.world_size, progress if dist.is_main else None,
+                         workers=workers)
     barrier(dist)
     return read_recovery(cfg, episodes, out, dist.world_size)

@@ -51,6 +51,9 @@ class TrainConfig(Section):
     tracker_project: str = Field("panovln", description="W&B project (WANDB_PROJECT overrides)")
     num_workers: int = Field(2, ge=0)
     frame_cache_dir: str | None = Field(None, description="rendered-frame cache (default: OUT/frames)")
+    prep_workers: int | None = Field(None, ge=1, description="processes rendering the frame cache and rolling "
+                                     "out the recovery data (default: min(2, cores) for one process, 1 per "
+                                     "torchrun rank); the data do not depend on it")
     max_episodes: int | None = Field(None, ge=1, description="use only the first N training episodes")
     history_seed: int = Field(0, description="seed of per-sample history-frame sampling")
     position_decay: float = Field(1.0, gt=0, le=1, description="weight position i of the H-action loss by "

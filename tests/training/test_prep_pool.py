@@ -1,0 +1,89 @@
+"""Data preparation on several cores (training/prep_pool.py): the frame cache and the recovery
+roll-outs rendered by a pool of processes are the ones a single process makes."""
+
+from __future__ import annotations
+
+import pytest
+
+from panovln_cli.config import load_config
+from panovln_cli.training import prep_pool
+
+SMALL = ["bench.houses_train=1", "bench.houses_val_unseen=1", "bench.houses_val_dev=0", "bench.episodes_per_house=3",
+         "bench.val_seen_per_house=0", "sim.erp_height=32", "policy.current_erp_size=[64,32]",
+         "policy.history_erp_size=[32,16]", "policy.geometry.input_size=[64,32]", "data.stride=12"]
+
+
+def test_default_workers_use_two_cores_alone_and_one_per_rank(monkeypatch):
+    monkeypatch.setattr(prep_pool.os, "sched_getaffinity", lambda _pid: {0, 1, 2, 3}, raising=False)
+    assert prep_pool.default_prep_workers(None, 1) == 2
+    assert prep_pool.default_prep_workers(None, 8) == 1  # torchrun ranks share the node already
+    assert prep_pool.default_prep_workers(3, 8) == 3
+    monkeypatch.setattr(prep_pool.os, "sched_getaffinity", lambda _pid: {0}, raising=False)
+    assert prep_pool.default_prep_workers(None, 1) == 1
+    assert load_config("smoke/train-tiny").config.train.prep_workers is None
+
+
+def test_chunks_keep_order_and_weights():
+    assert prep_pool.chunked("abcde", [3, 1, 1, 5, 1], 3) == [["a"], ["b", "c", "d"], ["e"]]
+    assert prep_pool.chunked([], [], 3) == []
+
+
+def test_worker_sims_only_inside_a_worker():
+    with pytest.raises(RuntimeError, match="prep_pool worker"):
+        prep_pool.worker_sims()
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    from panovln_cli.training.samples import load_training_episodes
+
+    d = tmp_path_factory.mktemp("prep")
+    cfg = load_config("smoke/train-tiny-depth-pos", [*SMALL, f"bench.synthetic_dir={d / 'bench'}"]).config
+    return d, cfg, load_training_episodes(cfg)
+
+
+def test_pooled_frame_cache_and_recovery_equal_one_process(small):
+    from panovln_cli.training.frames import FrameCache
+    from panovln_cli.training.recovery import recovery_samples
+    from panovln_cli.training.samples import all_frame_keys, build_samples, erp_render_height
+
+    d, cfg, episodes = small
+    assert len(episodes) >= 3 and cfg.train.recovery_rollouts == 1
+    one = recovery_samples(cfg, episodes, workers=1)
+    two = recovery_samples(cfg, episodes, workers=2)
+    assert [e.episode_id for e in two[0]] == [e.episode_id for e in one[0]]
+    assert [e.gt_actions for e in two[0]] == [e.gt_actions for e in one[0]]
+    assert list(map(str, two[1])) == list(map(str, one[1])) and one[1]  # same samples, same order
+
+    eps = list(episodes) + one[0]
+    samples = build_samples(episodes, cfg) + one[1]
+    keys = all_frame_keys(samples, cfg)
+    assert {k.mode for k in keys} == {"erp", "depth"}
+    by_key = {(e.scene_id, str(e.episode_id)): e for e in eps}
+    files = {}
+    for w in (1, 2):
+        cache = FrameCache(d / f"frames-{w}", cfg.sim, erp_height=erp_render_height(cfg))
+        seen = []
+        assert cache.ensure(keys, by_key, workers=w, progress=lambda done, total, _: seen.append((done, total))) \
+            == len(set(keys))
+        assert seen[-1][0] == seen[-1][1] == len(set(keys))
+        files[w] = {p.relative_to(cache.root): p.read_bytes() for p in cache.root.rglob("*.png")}
+        assert cache.ensure(keys, by_key, workers=w) == 0  # resumable: nothing left to render
+    assert files[1] == files[2] and len(files[1]) == len(set(keys))
+    # the one-cast render of a pose has the pixels of one render per frame (the cache before pooling)
+    import numpy as np
+
+    from panovln_cli.sim.base import SimulatorPerScenesDir
+    from panovln_cli.training.frames import trajectory_poses
+
+    cache = FrameCache(d / "frames-1", cfg.sim, erp_height=erp_render_height(cfg))
+    ep = episodes[0]
+    mine = [k for k in keys if k.episode_id == str(ep.episode_id)][:8]
+    with SimulatorPerScenesDir(cfg.sim) as sims:
+        sim = sims.get(str(ep.extra.get("_scenes_dir", cfg.sim.scenes_dir)))
+        sim.load_scene(ep.scene_id)
+        poses = trajectory_poses(ep, sim)
+        for k in mine:
+            ref = cache.render(sim, *poses[k.step], k.size, k.mode)
+            got = cache.load(k)
+            assert np.allclose(got, ref, atol=1e-3) if k.mode == "depth" else np.array_equal(got, ref)
