@@ -34,6 +34,8 @@ def _init_worker(sim_cfg: Any) -> None:
     from ..sim.base import SimulatorPerScenesDir
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    if getattr(sim_cfg, "threads", 1) is None:  # the workers already use the cores: one ray-casting thread each
+        sim_cfg = sim_cfg.model_copy(update={"threads": 1})
     _SIMS = SimulatorPerScenesDir(sim_cfg)
     atexit.register(_SIMS.close)
 
