@@ -74,3 +74,46 @@ def test_label_rollout_uses_expert_from_visited_states(monkeypatch):
     # 4 states (the last is the stop state): grid {0, 2} + turn onset {0} + termination {0..3}
     assert [s.step for s in samples] == [0, 1, 2, 3]
     assert len(seen) == len(samples) and (0.0, 0.0, -0.25) in seen
+
+
+def test_batched_mixture_plans_each_episode_in_its_own_scene(monkeypatch):
+    """With several episodes in flight the shared simulator may be in another episode's scene: the
+    expert plans in the episode's scene, and the simulator is put back as it was."""
+    from panovln_cli.sim.base import AgentState
+
+    class Sim:
+        def __init__(self):
+            self.scene_id, self.state, self.loads = "a.glb", AgentState.from_heading(np.ones(3), 0.5), []
+
+        def load_scene(self, s):
+            self.scene_id = s
+            self.loads.append(s)
+
+        def get_state(self):
+            return self.state
+
+        def set_state(self, st):
+            self.state = st
+
+    seen = []
+    monkeypatch.setattr(dagger, "expert_actions", lambda sim, state, goal, h: seen.append(sim.scene_id) or [FORWARD] * h)
+
+    class BatchLearner(Learner):
+        def plan_batch(self, inputs):
+            self.batches = [i.episode_id for i in inputs]
+            return [one_hot_plan([LEFT] * 4) for _ in inputs]
+
+    sim, learner = Sim(), BatchLearner()
+    m = dagger.MixedPolicy(learner, 1.0, 4, seed=0, round_=1)
+    other = Episode(**{**_ep().__dict__, "episode_id": "4", "scene_id": "b.glb"})
+    m.reset(_ep(), sim=sim)
+    m.reset(other, sim=sim)
+    before = sim.state
+    plans = m.plan_batch([PolicyInput("go", 0, None, None, "3"), PolicyInput("go", 0, None, None, "4")])
+    assert [p.actions[0] for p in plans] == ["forward", "forward"] and seen == ["s.glb", "b.glb"]
+    assert sim.scene_id == "a.glb" and sim.state is before  # put back
+    m = dagger.MixedPolicy(learner, 0.0, 4, seed=0, round_=1)
+    m.reset(_ep(), sim=sim)
+    m.reset(other, sim=sim)
+    plans = m.plan_batch([PolicyInput("go", 0, None, None, "3"), PolicyInput("go", 0, None, None, "4")])
+    assert learner.batches == ["3", "4"] and {p.actions[0] for p in plans} == {"left"}  # one learner batch

@@ -63,9 +63,12 @@ def test_pooled_frame_cache_and_recovery_equal_one_process(small):
     files = {}
     for w in (1, 2):
         cache = FrameCache(d / f"frames-{w}", cfg.sim, erp_height=erp_render_height(cfg))
-        seen = []
-        assert cache.ensure(keys, by_key, workers=w, progress=lambda done, total, _: seen.append((done, total))) \
-            == len(set(keys))
+        seen: list[tuple[int, int]] = []
+
+        def tick(done, total, _what, seen=seen):
+            seen.append((done, total))
+
+        assert cache.ensure(keys, by_key, workers=w, progress=tick) == len(set(keys))
         assert seen[-1][0] == seen[-1][1] == len(set(keys))
         files[w] = {p.relative_to(cache.root): p.read_bytes() for p in cache.root.rglob("*.png")}
         assert cache.ensure(keys, by_key, workers=w) == 0  # resumable: nothing left to render
@@ -87,3 +90,27 @@ def test_pooled_frame_cache_and_recovery_equal_one_process(small):
             ref = cache.render(sim, *poses[k.step], k.size, k.mode)
             got = cache.load(k)
             assert np.allclose(got, ref, atol=1e-3) if k.mode == "depth" else np.array_equal(got, ref)
+
+
+def test_batched_dagger_rollouts_equal_one_episode_at_a_time(small):
+    """DAgger's roll-outs run on the batched evaluation runner (eval.batch episodes in flight, the
+    learner's calls batched); the visited trajectories and labelled samples are those of batch 1."""
+    import torch
+
+    from panovln_cli.training.api import build_policy
+    from panovln_cli.training.dagger import rollout_round
+    from panovln_cli.training.distributed import DistInfo
+
+    d, _cfg, episodes = small
+    runs = {}
+    for b in (1, 3):
+        c = load_config("smoke/train-tiny-depth-pos", [*SMALL, f"bench.synthetic_dir={d / 'bench'}", f"eval.batch={b}",
+                                                      "eval.max_steps=40", "train.dagger_beta=[0.5]"]).config
+        torch.manual_seed(0)
+        policy, _ = build_policy(c)
+        runs[b] = rollout_round(c, episodes, policy, 1, DistInfo())
+    (e1, s1, st1), (e3, s3, st3) = runs[1], runs[3]
+    assert [e.episode_id for e in e3] == [e.episode_id for e in e1] == [f"{e.episode_id}@dagger1" for e in episodes]
+    assert [e.gt_actions for e in e3] == [e.gt_actions for e in e1]
+    assert list(map(str, s3)) == list(map(str, s1)) and s1
+    assert st3 == st1 and 0 < st1["expert_calls"] < st1["calls"]  # both the expert and the learner acted

@@ -56,7 +56,10 @@ def expert_actions(sim: Any, state: Any, goal: Any, horizon: int) -> list[int]:
 
 
 class MixedPolicy:
-    """β-mixture of the expert and the learned policy, decided once per policy call."""
+    """β-mixture of the expert and the learned policy, decided once per policy call.
+
+    Several episodes may be in flight (:meth:`plan_batch`, the batched runner): each keeps its own
+    goal, scene and call index, and the learner plans the calls the expert does not take as one batch."""
 
     name = "dagger-mixture"
 
@@ -68,9 +71,8 @@ class MixedPolicy:
         self.seed = seed
         self.round = round_
         self.sim = None
-        self.goal = None
-        self.episode_id = ""
-        self.calls = 0  # policy calls in the current episode (seeds the per-call mixing)
+        self._episodes: dict[str, dict[str, Any]] = {}  # episode id -> goal, scene, calls
+        self.episode_id = ""  # the episode reset last
         self.total_calls = 0
         self.expert_calls = 0
 
@@ -78,21 +80,60 @@ class MixedPolicy:
     def needs_depth(self) -> bool:
         return bool(getattr(self.learner, "needs_depth", False))
 
+    @property
+    def calls(self) -> int:
+        """Policy calls so far in the episode reset last (its call index seeds the mixing)."""
+        ep = self._episodes.get(self.episode_id)
+        return int(ep["calls"]) if ep else 0
+
     def reset(self, episode: Any = None, sim: Any = None) -> None:
         self.sim = sim
-        self.goal = np.asarray(episode.goal_position, dtype=np.float64) if episode is not None else None
         self.episode_id = str(getattr(episode, "episode_id", ""))
-        self.calls = 0
+        goal = np.asarray(episode.goal_position, dtype=np.float64) if episode is not None else None
+        self._episodes[self.episode_id] = {"goal": goal, "scene": getattr(episode, "scene_id", None), "calls": 0}
         self.learner.reset(episode=episode, sim=sim)
 
-    def plan(self, inp: PolicyInput) -> Plan:
-        rng = np.random.default_rng(stable_seed(self.seed, (self.round, self.episode_id, self.calls)))
-        self.calls += 1
+    def _expert_due(self, inp: PolicyInput) -> bool:
+        ep = self._episodes.setdefault(str(inp.episode_id), {"goal": None, "scene": None, "calls": 0})
+        rng = np.random.default_rng(stable_seed(self.seed, (self.round, str(inp.episode_id), ep["calls"])))
+        ep["calls"] += 1
         self.total_calls += 1
-        if rng.random() < self.beta:
-            self.expert_calls += 1
-            return one_hot_plan(expert_actions(self.sim, inp.state, self.goal, self.horizon))
-        return self.learner.plan(inp)
+        due = bool(rng.random() < self.beta)
+        self.expert_calls += int(due)
+        return due
+
+    def _expert_plan(self, inp: PolicyInput) -> Plan:
+        ep = self._episodes[str(inp.episode_id)]
+        sim, scene = self.sim, ep["scene"]
+        if sim is None or scene is None or sim.scene_id == scene:
+            return one_hot_plan(expert_actions(sim, inp.state, ep["goal"], self.horizon))
+        # batched: the shared simulator is in another episode's scene; plan in this one, then put it back
+        from ..sim.follower import _safe_state
+
+        was, saved = sim.scene_id, _safe_state(sim)
+        sim.load_scene(scene)
+        try:
+            return one_hot_plan(expert_actions(sim, inp.state, ep["goal"], self.horizon))
+        finally:
+            if was is not None:
+                sim.load_scene(was)
+                if saved is not None:
+                    sim.set_state(saved)
+
+    def plan(self, inp: PolicyInput) -> Plan:
+        return self.plan_batch([inp])[0]
+
+    def plan_batch(self, inputs: list[PolicyInput]) -> list[Plan]:
+        due = [self._expert_due(i) for i in inputs]
+        mine = [i for i, d in zip(inputs, due) if not d]
+        if not mine:
+            learned: list[Plan] = []
+        elif len(mine) > 1 and callable(getattr(self.learner, "plan_batch", None)):
+            learned = list(self.learner.plan_batch(mine))
+        else:
+            learned = [self.learner.plan(i) for i in mine]
+        it = iter(learned)
+        return [self._expert_plan(i) if d else next(it) for i, d in zip(inputs, due)]
 
 
 def pseudo_episode(episode: Any, record: dict, round_: int, tag: str = "dagger") -> Any:
@@ -136,7 +177,13 @@ def label_rollout(sim: Any, episode: Any, record: dict, cfg: Any, round_: int,
 
 def rollout_round(cfg: Any, episodes: list[Any], policy: Any, round_: int, dist: DistInfo,
                   progress: Callable | None = None) -> tuple[list[Any], list[TrainSample], dict]:
+    """Roll out this rank's share of ``episodes`` with the β-mixture and label the visited states.
+
+    Up to ``eval.batch`` episodes advance together (the batched evaluation runner: one batched
+    learner call for the calls the expert does not take); the roll-outs are those of one episode at a
+    time, and the samples are labelled in episode order."""
     from ..cge import make_strategy
+    from ..evaluation.batched import run_batched
     from ..evaluation.runner import EpisodeRunner
     from ..sim.base import make_simulator
 
@@ -146,23 +193,33 @@ def rollout_round(cfg: Any, episodes: list[Any], policy: Any, round_: int, dist:
     new_eps, new_samples = [], []
     sims: dict[str, Any] = {}
     stats = {"round": round_, "beta": beta, "episodes": 0, "success": 0, "steps": 0}
+    records: dict[str, dict] = {}
+    by_dir: dict[str, list[Any]] = {}
+    for ep in mine:
+        by_dir.setdefault(str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir)), []).append(ep)
+
+    def done(rec: dict) -> None:
+        records[str(rec["episode_id"])] = rec
+        if progress:
+            progress(len(records), len(mine), f"dagger: round {round_} rollouts")
+
     policy.network.eval()
     try:
-        for i, ep in enumerate(mine):
-            d = str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir))
-            if d not in sims:
-                sims[d] = make_simulator(cfg.sim, scenes_dir=d)
-            sim = sims[d]
-            runner = EpisodeRunner(sim, mixed, make_strategy(cfg.cge), cfg)
-            rec = runner.run(ep)
+        for d, eps in by_dir.items():
+            sims[d] = make_simulator(cfg.sim, scenes_dir=d)
+            runner = EpisodeRunner(sims[d], mixed, make_strategy(cfg.cge), cfg)
+            run_batched(runner, eps, done, batch=int(cfg.eval.batch))
+        for ep in mine:  # labels in episode order, each in its own scene
+            sim = sims[str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir))]
+            if sim.scene_id != ep.scene_id:
+                sim.load_scene(ep.scene_id)
+            rec = records[str(ep.episode_id)]
             pe, samples = label_rollout(sim, ep, rec, cfg, round_)
             new_eps.append(pe)
             new_samples.extend(samples)
             stats["episodes"] += 1
             stats["success"] += int(bool(rec.get("success")))
             stats["steps"] += len(rec["actions"])
-            if progress:
-                progress(i + 1, len(mine), f"dagger: round {round_} rollouts")
     finally:
         for s in sims.values():
             s.close()
