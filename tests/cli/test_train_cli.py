@@ -157,3 +157,38 @@ def test_train_tracker_missing_extra_exit_2(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert 'pip install "panovln[wandb]"' in err and "train.tracker=wandb" in err
     assert not (tmp_path / "t").exists()
+
+
+def test_dagger_rounds_start_from_a_checkpoint_without_an_expert_phase(run_cli, tmp_path, capsys):
+    """train.dagger_init: the rounds start from a trained policy (e.g. the shipped navigator); no
+    behaviour-cloning updates run."""
+    bench = ["--set", f"bench.synthetic_dir={tmp_path / 'bench'}"] + TINY_BENCH + TINY_TRAIN
+    first = tmp_path / "bc"
+    assert run_cli("train", "--out", str(first), "--max-steps", "1", *bench) == 0
+    out = tmp_path / "run"
+    rc = run_cli("train", "--out", str(out), "--max-steps", "1", "--dagger", "1", *bench,
+                 "--set", f"train.dagger_init={first / 'final'}", "--set", "train.dagger_beta=[0.5]",
+                 "--set", "eval.max_steps=24", "--set", "cge.strategy=fixed", "--set", "cge.fixed_k=4")
+    captured = capsys.readouterr()
+    assert rc == 0, captured.err
+    assert "no expert phase" in captured.out + captured.err
+    assert not (out / "final").exists() and not (out / "checkpoints").exists()  # no BC updates
+    assert (out / "dagger-r1" / "final" / "panovln_policy.json").is_file()
+
+
+def test_dagger_init_with_other_settings_or_no_rounds_exits_2_before_any_work(run_cli, tmp_path, capsys):
+    from panovln_cli.config import load_config
+    from panovln_cli.training.api import build_policy
+
+    ckpt = tmp_path / "ckpt"
+    build_policy(load_config("smoke/train-tiny").config)[0].save_pretrained(str(ckpt))
+    bench = ["--set", f"bench.synthetic_dir={tmp_path / 'bench'}"]
+    assert run_cli("train", "--out", str(tmp_path / "x"), "--dagger", "1", *bench, "--horizon", "8",
+                   "--set", f"train.dagger_init={ckpt}") == 2
+    err = capsys.readouterr().err
+    assert "policy.horizon: 8 here, 18 in the checkpoint" in err and "train.dagger_init" in err
+    assert run_cli("train", "--out", str(tmp_path / "y"), *bench, "--set", f"train.dagger_init={ckpt}") == 2
+    assert "--dagger" in capsys.readouterr().err
+    assert run_cli("train", "--out", str(tmp_path / "z"), "--dagger", "1", *bench,
+                   "--set", f"train.dagger_init={tmp_path / 'nothing'}") == 2
+    assert not (tmp_path / "bench").exists()  # refused before the benchmark was built

@@ -90,6 +90,26 @@ def _not_a_checkpoint(path: str) -> DataError:
     return DataError(f"'{path}' is not a PanoVLN checkpoint (no {POLICY_FILE})", where=path, fix=fix)
 
 
+def checkpoint_policy_config(path: str, runtime: PolicyConfig | None = None) -> PolicyConfig:
+    """The policy settings a checkpoint directory was saved with (its ``panovln_policy.json``), with
+    ``runtime``'s run-time fields (device, dtype, caches, threads, a stop gate set at run time)."""
+    pfile = os.path.join(path, POLICY_FILE)
+    if not os.path.isfile(pfile):
+        raise _not_a_checkpoint(str(path))
+    meta = read_json(pfile)
+    if meta.get("format") != FORMAT or int(meta.get("version", 0)) > VERSION:
+        raise DataError(f"unsupported checkpoint format {meta.get('format')} v{meta.get('version')}", where=pfile)
+    data = dict(meta["policy"])
+    if runtime is not None:
+        data.update({k: getattr(runtime, k) for k in RUNTIME_FIELDS})
+        if runtime.stop_min_confidence is not None:  # set at run time: overrides the checkpoint's
+            data["stop_min_confidence"] = runtime.stop_min_confidence
+    try:
+        return PolicyConfig(**data)
+    except Exception as e:
+        raise ConfigError(f"invalid policy settings in the checkpoint: {e}", where=pfile) from e
+
+
 class PanoVLNPolicy:
     name = "panovln"
     needs_observation = True
@@ -122,21 +142,7 @@ class PanoVLNPolicy:
 
     @classmethod
     def from_pretrained(cls, path: str, runtime: PolicyConfig | None = None) -> PanoVLNPolicy:
-        pfile = os.path.join(path, POLICY_FILE)
-        if not os.path.isfile(pfile):
-            raise _not_a_checkpoint(str(path))
-        meta = read_json(pfile)
-        if meta.get("format") != FORMAT or int(meta.get("version", 0)) > VERSION:
-            raise DataError(f"unsupported checkpoint format {meta.get('format')} v{meta.get('version')}", where=pfile)
-        data = dict(meta["policy"])
-        if runtime is not None:
-            data.update({k: getattr(runtime, k) for k in RUNTIME_FIELDS})
-            if runtime.stop_min_confidence is not None:  # set at run time: overrides the checkpoint's
-                data["stop_min_confidence"] = runtime.stop_min_confidence
-        try:
-            pcfg = PolicyConfig(**data)
-        except Exception as e:
-            raise ConfigError(f"invalid policy settings in the checkpoint: {e}", where=pfile) from e
+        pcfg = checkpoint_policy_config(path, runtime)
         network = build_network(pcfg, source=path)
         return cls(network, pcfg, source=path)
 

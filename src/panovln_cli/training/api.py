@@ -23,6 +23,45 @@ def default_out(cfg: Any) -> Path:
     return Path("runs") / f"train-{cfg.name.replace('/', '-')}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
+DAGGER_INIT_MUST_MATCH = ("backbone", "horizon", "observation", "history_max_frames", "history_window",
+                          "history_sampling", "current_erp_size", "history_erp_size", "geometry.encoder")
+
+
+def check_dagger_init(cfg: Any) -> None:
+    """Before any work: ``train.dagger_init`` needs DAgger rounds and a checkpoint trained with the
+    settings the training samples are built with (horizon, history, observation sizes, geometry)."""
+    from ..errors import ConfigError
+    from ..policy.model import checkpoint_policy_config
+
+    t = cfg.train
+    if not t.dagger_init:
+        return
+    if t.dagger_rounds <= 0:
+        raise ConfigError("train.dagger_init is set but there are no DAgger rounds", where="train.dagger_init",
+                          fix="add --dagger ROUNDS (or set train.dagger_rounds)")
+    mine, theirs = cfg.policy, checkpoint_policy_config(str(t.dagger_init))
+    bad = [k for k in DAGGER_INIT_MUST_MATCH if _get(mine, k) != _get(theirs, k)]
+    if bad:
+        diff = ", ".join(f"policy.{k}: {_get(mine, k)!r} here, {_get(theirs, k)!r} in the checkpoint" for k in bad)
+        raise ConfigError(f"train.dagger_init {t.dagger_init} was trained with other settings ({diff})",
+                          where="train.dagger_init", fix="train with the checkpoint's preset, or set these keys to its values")
+
+
+def dagger_init_policy(cfg: Any) -> tuple[Any, Any]:
+    """The policy of ``train.dagger_init`` (its own network settings; :func:`check_dagger_init` first)."""
+    from ..policy.model import PanoVLNPolicy
+
+    check_dagger_init(cfg)
+    policy = PanoVLNPolicy.from_pretrained(str(cfg.train.dagger_init), runtime=cfg.policy)
+    return policy, policy.network
+
+
+def _get(cfg: Any, dotted: str) -> Any:
+    for part in dotted.split("."):
+        cfg = getattr(cfg, part)
+    return cfg
+
+
 def build_policy(cfg: Any) -> tuple[Any, Any]:
     """(policy object with ``save_pretrained``, its trainable ``nn.Module`` network)."""
     from ..policy.model import PanoVLNPolicy
@@ -231,6 +270,7 @@ def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress
 
     cfg = loaded.config
     out = Path(out)
+    check_dagger_init(cfg)
     dist = init_distributed(cfg.policy.device)
     try:
         if dist.is_main:
@@ -250,9 +290,15 @@ def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress
                          f"of context): {prior['nll']:.3f}; a training loss that stays there means the policy "
                          "does not use what it sees or reads")
         seed_everything(cfg.train.seed)
-        policy, net = build_policy(cfg)
-        result = train_once(cfg, out, dist, dataset, policy=policy, net=net, resume=resume, progress=progress,
-                            curriculum=True)
+        if cfg.train.dagger_init:
+            policy, net = dagger_init_policy(cfg)
+            result = None
+            if announce and dist.is_main:
+                announce(f"no expert phase: the DAgger rounds start from {cfg.train.dagger_init}")
+        else:
+            policy, net = build_policy(cfg)
+            result = train_once(cfg, out, dist, dataset, policy=policy, net=net, resume=resume, progress=progress,
+                                curriculum=True)
         if cfg.train.dagger_rounds > 0:
             from .dagger import run_dagger
 

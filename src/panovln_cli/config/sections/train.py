@@ -76,3 +76,5 @@ class TrainConfig(Section):
     dagger_beta: list[float] = Field(default_factory=lambda: [0.5])
     dagger_episodes: int | None = Field(None, ge=1, description="roll out this many training episodes per "
                                         "DAgger round (drawn with train.seed; default: all)")
+    dagger_init: str | None = Field(None, description="start the DAgger rounds from this policy checkpoint "
+                                    "instead of an expert (behaviour-cloning) phase; needs train.dagger_rounds > 0")
