@@ -12,6 +12,8 @@
 #   history10    policy.history_max_frames=10 (the paper's 10 history frames; the tiny recipe keeps 4)
 #   progress     policy.progress_head=true train.progress_weight=1.0 (route-progress auxiliary)
 #   curriculum   train.curriculum_steps=8000 train.curriculum_start=0.25 (shortest routes first)
+#   lr1e2        train.language_lr=1e-2 train.projector_lr=1e-2 (3.3x the preset's 3e-3, the middle of the LR
+#                finder's flat region; vision tower and merger stay at 3e-4)
 #
 # Environment: OUT (default runs/levers), PRESET (smoke/train-tiny-depth-pos), STEPS (updates, 20000),
 # SELECT_STEPS (checkpoints evaluated, "14000 17000 20000"), WORKERS (eval processes, 2), EPISODES (per
@@ -29,7 +31,7 @@ STEPS=${STEPS:-20000}
 SELECT_STEPS=${SELECT_STEPS:-"14000 17000 20000"}
 WORKERS=${WORKERS:-2}
 EPISODES=${EPISODES:-0}
-LEVERS=${LEVERS:-"baseline history10 progress curriculum"}
+LEVERS=${LEVERS:-"baseline history10 progress curriculum lr1e2"}
 read -r -a bench_sets <<< "${BENCH_SETS:-}"
 read -r -a train_sets <<< "${TRAIN_SETS:-}"
 episodes=(); if (( EPISODES > 0 )); then episodes=(--episodes "$EPISODES"); fi
@@ -40,7 +42,8 @@ lever_sets() {  # lever_sets NAME: the --set flags of one lever
     history10) echo "--set policy.history_max_frames=10" ;;
     progress) echo "--set policy.progress_head=true --set train.progress_weight=1.0" ;;
     curriculum) echo "--set train.curriculum_steps=8000 --set train.curriculum_start=0.25" ;;
-    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum)" >&2; return 2 ;;
+    lr1e2) echo "--set train.language_lr=1e-2 --set train.projector_lr=1e-2" ;;
+    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2)" >&2; return 2 ;;
   esac
 }
 
