@@ -94,7 +94,8 @@ def test_pooled_frame_cache_and_recovery_equal_one_process(small):
 
 def test_batched_dagger_rollouts_equal_one_episode_at_a_time(small):
     """DAgger's roll-outs run on the batched evaluation runner (eval.batch episodes in flight, the
-    learner's calls batched); the visited trajectories and labelled samples are those of batch 1."""
+    learner's calls batched), optionally in a pool of processes; the visited trajectories and labelled
+    samples are those of batch 1 in one process."""
     import torch
 
     from panovln_cli.training.api import build_policy
@@ -103,14 +104,17 @@ def test_batched_dagger_rollouts_equal_one_episode_at_a_time(small):
 
     d, _cfg, episodes = small
     runs = {}
-    for b in (1, 3):
+    for b, workers in ((1, 1), (3, 1), (2, 2)):
         c = load_config("smoke/train-tiny-depth-pos", [*SMALL, f"bench.synthetic_dir={d / 'bench'}", f"eval.batch={b}",
                                                       "eval.max_steps=40", "train.dagger_beta=[0.5]"]).config
         torch.manual_seed(0)
         policy, _ = build_policy(c)
-        runs[b] = rollout_round(c, episodes, policy, 1, DistInfo())
-    (e1, s1, st1), (e3, s3, st3) = runs[1], runs[3]
-    assert [e.episode_id for e in e3] == [e.episode_id for e in e1] == [f"{e.episode_id}@dagger1" for e in episodes]
-    assert [e.gt_actions for e in e3] == [e.gt_actions for e in e1]
-    assert list(map(str, s3)) == list(map(str, s1)) and s1
-    assert st3 == st1 and 0 < st1["expert_calls"] < st1["calls"]  # both the expert and the learner acted
+        runs[b, workers] = rollout_round(c, episodes, policy, 1, DistInfo(), workers=workers, scratch=d / f"r{b}")
+    e1, s1, st1 = runs[1, 1]
+    assert [e.episode_id for e in e1] == [f"{e.episode_id}@dagger1" for e in episodes]
+    assert s1 and 0 < st1["expert_calls"] < st1["calls"]  # both the expert and the learner acted
+    for key in ((3, 1), (2, 2)):  # batched; batched in two processes
+        e, s, st = runs[key]
+        assert [x.episode_id for x in e] == [x.episode_id for x in e1] and [x.gt_actions for x in e] == [x.gt_actions for x in e1]
+        assert list(map(str, s)) == list(map(str, s1)) and st == st1, key
+    assert not (d / "r2" / "rollout-policy").exists()  # the weights the workers loaded are removed

@@ -176,56 +176,104 @@ def label_rollout(sim: Any, episode: Any, record: dict, cfg: Any, round_: int,
 
 
 def rollout_round(cfg: Any, episodes: list[Any], policy: Any, round_: int, dist: DistInfo,
-                  progress: Callable | None = None) -> tuple[list[Any], list[TrainSample], dict]:
+                  progress: Callable | None = None, workers: int = 1,
+                  scratch: str | Path | None = None) -> tuple[list[Any], list[TrainSample], dict]:
     """Roll out this rank's share of ``episodes`` with the β-mixture and label the visited states.
 
     Up to ``eval.batch`` episodes advance together (the batched evaluation runner: one batched
     learner call for the calls the expert does not take); the roll-outs are those of one episode at a
-    time, and the samples are labelled in episode order."""
+    time, and the samples are labelled in episode order. ``workers`` > 1 (with a ``scratch`` folder for
+    the current weights): chunks of episodes are rolled out by that many processes (:mod:`.prep_pool`),
+    each loading the weights saved there; the results are put back in episode order."""
+    beta = beta_for_round(list(cfg.train.dagger_beta), round_)
+    mine = episodes[dist.rank::dist.world_size]
+    stats = {"round": round_, "beta": beta, "episodes": 0, "success": 0, "steps": 0, "expert_calls": 0, "calls": 0}
+    policy.network.eval()
+    try:
+        if workers > 1 and scratch is not None and len(mine) > 1:
+            from . import prep_pool
+
+            path = Path(scratch) / "rollout-policy"
+            policy.save_pretrained(str(path))
+            chunks = prep_pool.chunked(mine, [1] * len(mine), max(int(cfg.eval.batch), len(mine) // (4 * workers)))
+            parts: dict[int, tuple[list[Any], list[TrainSample], dict]] = {}
+
+            def finished(i: int, part: tuple[list[Any], list[TrainSample], dict]) -> None:
+                parts[i] = part
+                if progress:
+                    progress(sum(p[2]["episodes"] for p in parts.values()), len(mine),
+                             f"dagger: round {round_} rollouts")
+
+            try:
+                prep_pool.run_chunks(_rollout_chunk, [(cfg, str(path), round_, c) for c in chunks], workers,
+                                     cfg.sim, finished)
+            finally:
+                import shutil
+
+                shutil.rmtree(path, ignore_errors=True)
+            results = [parts[i] for i in range(len(chunks))]
+        else:
+            from ..sim.base import SimulatorPerScenesDir
+
+            with SimulatorPerScenesDir(cfg.sim) as sims:
+                results = [_rollout_and_label(cfg, mine, policy, round_, sims, progress)]
+    finally:
+        policy.network.train()
+    new_eps = [e for r in results for e in r[0]]
+    new_samples = [s for r in results for s in r[1]]
+    for r in results:
+        for k in ("episodes", "success", "steps", "expert_calls", "calls"):
+            stats[k] += r[2][k]
+    return new_eps, new_samples, stats
+
+
+def _rollout_and_label(cfg: Any, eps: list[Any], policy: Any, round_: int, sims: Any,
+                       progress: Callable | None = None) -> tuple[list[Any], list[TrainSample], dict]:
+    """Roll ``eps`` out with the β-mixture (batched runner, per scenes directory) and label them in order."""
     from ..cge import make_strategy
     from ..evaluation.batched import run_batched
     from ..evaluation.runner import EpisodeRunner
-    from ..sim.base import make_simulator
 
-    beta = beta_for_round(list(cfg.train.dagger_beta), round_)
-    mine = episodes[dist.rank::dist.world_size]
-    mixed = MixedPolicy(policy, beta, cfg.policy.horizon, cfg.train.seed, round_)
-    new_eps, new_samples = [], []
-    sims: dict[str, Any] = {}
-    stats = {"round": round_, "beta": beta, "episodes": 0, "success": 0, "steps": 0}
+    mixed = MixedPolicy(policy, beta_for_round(list(cfg.train.dagger_beta), round_), cfg.policy.horizon,
+                        cfg.train.seed, round_)
     records: dict[str, dict] = {}
     by_dir: dict[str, list[Any]] = {}
-    for ep in mine:
+    for ep in eps:
         by_dir.setdefault(str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir)), []).append(ep)
 
     def done(rec: dict) -> None:
         records[str(rec["episode_id"])] = rec
         if progress:
-            progress(len(records), len(mine), f"dagger: round {round_} rollouts")
+            progress(len(records), len(eps), f"dagger: round {round_} rollouts")
 
-    policy.network.eval()
-    try:
-        for d, eps in by_dir.items():
-            sims[d] = make_simulator(cfg.sim, scenes_dir=d)
-            runner = EpisodeRunner(sims[d], mixed, make_strategy(cfg.cge), cfg)
-            run_batched(runner, eps, done, batch=int(cfg.eval.batch))
-        for ep in mine:  # labels in episode order, each in its own scene
-            sim = sims[str(ep.extra.get(SCENES_DIR_KEY, cfg.sim.scenes_dir))]
+    labelled: dict[str, tuple[Any, list[TrainSample]]] = {}
+    for d, group in by_dir.items():
+        sim = sims.get(d)
+        run_batched(EpisodeRunner(sim, mixed, make_strategy(cfg.cge), cfg), group, done, batch=int(cfg.eval.batch))
+        for ep in group:  # each label in its own scene
             if sim.scene_id != ep.scene_id:
                 sim.load_scene(ep.scene_id)
-            rec = records[str(ep.episode_id)]
-            pe, samples = label_rollout(sim, ep, rec, cfg, round_)
-            new_eps.append(pe)
-            new_samples.extend(samples)
-            stats["episodes"] += 1
-            stats["success"] += int(bool(rec.get("success")))
-            stats["steps"] += len(rec["actions"])
-    finally:
-        for s in sims.values():
-            s.close()
-        policy.network.train()
-    stats["expert_calls"], stats["calls"] = mixed.expert_calls, mixed.total_calls
-    return new_eps, new_samples, stats
+            labelled[str(ep.episode_id)] = label_rollout(sim, ep, records[str(ep.episode_id)], cfg, round_)
+    stats = {"episodes": len(eps), "success": sum(int(bool(r.get("success"))) for r in records.values()),
+             "steps": sum(len(r["actions"]) for r in records.values()),
+             "expert_calls": mixed.expert_calls, "calls": mixed.total_calls}
+    order = [str(ep.episode_id) for ep in eps]
+    return [labelled[i][0] for i in order], [s for i in order for s in labelled[i][1]], stats
+
+
+_WORKER_POLICIES: dict[str, Any] = {}  # a pool worker's learner, by checkpoint path
+
+
+def _rollout_chunk(cfg: Any, path: str, round_: int, eps: list[Any]) -> tuple[list[Any], list[TrainSample], dict]:
+    """One pool task of :func:`rollout_round`: the weights saved at ``path``, this worker's simulators."""
+    from ..policy.model import PanoVLNPolicy
+    from .prep_pool import worker_sims
+
+    if path not in _WORKER_POLICIES:
+        _WORKER_POLICIES.clear()
+        _WORKER_POLICIES[path] = PanoVLNPolicy.from_pretrained(path, runtime=cfg.policy)
+        _WORKER_POLICIES[path].network.eval()
+    return _rollout_and_label(cfg, eps, _WORKER_POLICIES[path], round_, worker_sims())
 
 
 def _sample_from_json(d: dict) -> TrainSample:
@@ -236,6 +284,7 @@ def run_dagger(cfg: Any, out: Path, dist: DistInfo, *, episodes: list[Any], samp
                policy: Any, net: Any, resume: bool = False, progress: Callable | None = None,
                announce: Callable[[str], None] | None = None):
     from .api import load_policy_weights, prepare_data, train_once
+    from .prep_pool import default_prep_workers
     from .samples import subset_episodes
 
     pool = [e for e in episodes if e.gt_actions and "@" not in str(e.episode_id)]  # not recovery roll-outs
@@ -243,13 +292,15 @@ def run_dagger(cfg: Any, out: Path, dist: DistInfo, *, episodes: list[Any], samp
         # a seeded subset over all houses (file order groups episodes by house)
         pool = subset_episodes(pool, cfg.train.dagger_episodes, int(cfg.train.seed), "train.dagger_episodes")
     all_eps, all_samples = list(episodes), list(samples)
+    workers = default_prep_workers(cfg.train.prep_workers, dist.world_size)
     result = None
     for r in range(1, cfg.train.dagger_rounds + 1):
         rdir = Path(out) / f"dagger-r{r}"
         rdir.mkdir(parents=True, exist_ok=True)
         roll = rdir / f"rollouts.rank{dist.rank}.json"
         if not (resume and roll.is_file()):
-            new_eps, new_samples, stats = rollout_round(cfg, pool, policy, r, dist, progress)
+            new_eps, new_samples, stats = rollout_round(cfg, pool, policy, r, dist, progress, workers=workers,
+                                                        scratch=rdir)
             atomic_write_json(roll, {"stats": stats, "samples": [asdict(s) for s in new_samples],
                                      "rollouts": [{"source_episode": e.episode_id.rsplit("@", 1)[0],
                                                    "record": {"actions": e.gt_actions,
