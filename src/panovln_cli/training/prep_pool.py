@@ -27,9 +27,30 @@ def default_prep_workers(configured: int | None, world_size: int) -> int:
     return max(1, min(2, cores))
 
 
-def _init_worker(sim_cfg: Any) -> None:
+PARENT_POLL_S = 1.0  # how often a worker checks that the process that started it is alive
+
+
+def _exit_with_parent(parent: int, poll_s: float = PARENT_POLL_S) -> None:
+    """End this worker (a daemon thread's loop) once ``parent`` is gone: a training killed with SIGTERM
+    or SIGKILL runs no clean-up, and its workers would go on rolling out for minutes on cores the next
+    job needs."""
+    import threading
+    import time
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="prep-pool-parent-watch", daemon=True).start()
+
+
+def _init_worker(sim_cfg: Any, parent: int | None = None) -> None:
     global _SIMS
     import atexit
+
+    if parent is not None:
+        _exit_with_parent(parent)
 
     from ..sim.base import SimulatorPerScenesDir
 
@@ -71,7 +92,7 @@ def run_chunks(fn: Callable[..., Any], args: Sequence[tuple], workers: int, sim_
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init_worker,
-                             initargs=(sim_cfg,)) as pool:
+                             initargs=(sim_cfg, os.getpid())) as pool:
         futs = {pool.submit(fn, *a): i for i, a in enumerate(args)}
         for fut in as_completed(futs):
             on_done(futs[fut], fut.result())
