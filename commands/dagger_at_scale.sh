@@ -4,8 +4,8 @@
 # train.dagger_init), a beta schedule, STEPS updates per round on the growing aggregate, and every round's
 # policy evaluated on val_dev (the selection split; never val_unseen) and paired against INIT.
 #
-#   commands/dagger_at_scale.sh                          # 3 rounds: 1 h 37 min on an idle 2-core machine
-#     (measured 2026-12-24: 16 / 24 / 46 min per round; beta = 0 rolls out ~30 min, the policy rarely stops;
+#   commands/dagger_at_scale.sh                          # 3 rounds: 1 h 37 min on a 2-core machine
+#     (measured 2026-12-24, partly shared with evaluations: 16 / 24 / 46 min per round; beta = 0 rolls out ~30 min, the policy rarely stops;
 #      results in checkpoints/tiny-synthetic-depth/README.md: SR fell at every round on val_dev)
 #   ROUNDS=1 EPISODES=300 commands/dagger_at_scale.sh    # the single 300-episode round measured before
 #
