@@ -48,6 +48,9 @@ class ZeroCostPolicy:
 
 
 def serve(port: int, policy: str = "zero-cost", max_batch: int | None = None) -> None:
+    from panovln_cli.cli.main import quiet_third_party
+
+    quiet_third_party()  # as `panovln serve-robot` does: no transformers "Loading weights" bar in the figures
     from panovln_cli.config import load_config
     from panovln_cli.robot.server import create_app
     from panovln_cli.robot.server import serve as run
