@@ -8,11 +8,14 @@
 #     (measured 2026-12-24, partly shared with evaluations: 16 / 24 / 46 min per round; beta = 0 rolls out ~30 min, the policy rarely stops;
 #      results in checkpoints/tiny-synthetic-depth/README.md: SR fell at every round on val_dev)
 #   ROUNDS=1 EPISODES=300 commands/dagger_at_scale.sh    # the single 300-episode round measured before
+#   BALANCE=true LR=3e-4 OUT=runs/dagger-bal commands/dagger_at_scale.sh   # class-balanced aggregate
 #
 # Environment: OUT (default runs/dagger-scale), INIT (checkpoint), PRESET (the preset INIT was trained with,
 # smoke/train-tiny-depth-pos), ROUNDS (3), BETAS (expert share per round, "[0.3,0.15,0.0]"; the last value
 # repeats), STEPS (updates per round, 3000), LR (language + projector peak, 1e-3; vision + merger at a tenth),
-# DAGGER_EPISODES (roll-outs per round, 0 = every training episode), WORKERS (eval processes, 2), EPISODES
+# DAGGER_EPISODES (roll-outs per round, 0 = every training episode), BALANCE (true: class-balanced aggregate,
+# train.dagger_balance: each round keeps only a subset of its new states with the behaviour-cloning data's
+# first-action shares; default false), WORKERS (eval processes, 2), EPISODES
 # (val_dev episodes per evaluation, 0 = all 60), BENCH_SETS (--set flags for every call), TRAIN_SETS
 # (training only, e.g. --set train.frame_cache_dir=...).
 # Output: OUT (the run: OUT/dagger-rR/rollouts.rank0.json with the round's success count, OUT/dagger-rR/final),
@@ -28,6 +31,7 @@ BETAS=${BETAS:-"[0.3,0.15,0.0]"}
 STEPS=${STEPS:-3000}
 LR=${LR:-1e-3}
 DAGGER_EPISODES=${DAGGER_EPISODES:-0}
+BALANCE=${BALANCE:-false}
 WORKERS=${WORKERS:-2}
 EPISODES=${EPISODES:-0}
 read -r -a bench_sets <<< "${BENCH_SETS:-}"
@@ -44,7 +48,7 @@ else
   vlr=$(python -c "print($LR / 10)")
   say "training: $ROUNDS rounds from $INIT, beta $BETAS, $STEPS updates per round"
   panovln train -c "$PRESET" --out "$OUT" "${resume[@]}" --dagger "$ROUNDS" --set "train.dagger_init=$INIT" \
-    --set "train.dagger_beta=$BETAS" --set "train.max_steps=$STEPS" "${subset[@]}" \
+    --set "train.dagger_beta=$BETAS" --set "train.max_steps=$STEPS" "${subset[@]}" --set "train.dagger_balance=$BALANCE" \
     --set "train.language_lr=$LR" --set "train.projector_lr=$LR" --set "train.vision_lr=$vlr" --set "train.merger_lr=$vlr" \
     "${bench_sets[@]}" "${train_sets[@]}"
 fi

@@ -23,13 +23,14 @@ def test_rounds_from_a_checkpoint_evaluate_pair_and_resume(tmp_path):
 
     init = tmp_path / "init"
     build_policy(load_config("smoke/train-tiny", SIZES).config)[0].save_pretrained(str(init))
-    env = _env(tmp_path, INIT=str(init), PRESET="smoke/train-tiny", ROUNDS="1", STEPS="1", DAGGER_EPISODES="2",
+    env = _env(tmp_path, INIT=str(init), PRESET="smoke/train-tiny", ROUNDS="1", STEPS="1", DAGGER_EPISODES="2", BALANCE="true",
                TRAIN_SETS=" ".join(f"--set {kv}" for kv in SIZES))
     env["BENCH_SETS"] += " " + " ".join(f"--set {kv}" for kv in SIZES)
     res = _run(env)
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
     out = Path(env["OUT"])
     assert (out / "dagger-r1" / "final" / "panovln_policy.json").is_file() and not (out / "final").exists()
+    assert "class-balanced: kept" in " ".join((res.stdout + res.stderr).split())  # rich may wrap the line
     for tag in ("init", "r1"):
         assert (out / f"eval-val_dev-{tag}" / "summary.json").is_file()
     paired = (out / "paired-r1" / "metrics.md").read_text()

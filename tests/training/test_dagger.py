@@ -117,3 +117,42 @@ def test_batched_mixture_plans_each_episode_in_its_own_scene(monkeypatch):
     m.reset(other, sim=sim)
     plans = m.plan_batch([PolicyInput("go", 0, None, None, "3"), PolicyInput("go", 0, None, None, "4")])
     assert learner.batches == ["3", "4"] and {p.actions[0] for p in plans} == {"left"}  # one learner batch
+
+
+def _samples(counts: dict[int, int], tag: str):
+    from panovln_cli.training.samples import TrainSample
+
+    out = []
+    for a, n in counts.items():
+        out += [TrainSample(episode_id=f"{tag}{a}-{i}", scene_id="s.glb", instruction="go", step=i,
+                            target=(a,) * 4, history=()) for i in range(n)]
+    return out
+
+
+def test_balanced_subset_keeps_the_reference_class_shares():
+    from collections import Counter
+
+    from panovln_cli.actions import RIGHT
+
+    ref = _samples({STOP: 10, FORWARD: 40, LEFT: 25, RIGHT: 25}, "b")  # shares .1 / .4 / .25 / .25
+    new = _samples({STOP: 3, FORWARD: 50, LEFT: 100, RIGHT: 60}, "d")  # mostly turns, few stops
+    kept = dagger.balanced_subset(new, ref, seed=0)
+    # the scarcest class (3 stops at share .1) allows K = 30: 3 stop, 12 forward, 7.5 -> 8 left and right
+    assert Counter(s.target[0] for s in kept) == {STOP: 3, FORWARD: 12, LEFT: 8, RIGHT: 8}
+    assert set(map(id, kept)) <= set(map(id, new))
+    assert [new.index(s) for s in kept] == sorted(new.index(s) for s in kept)  # order of `new` kept
+    assert [s.episode_id for s in dagger.balanced_subset(new, ref, seed=0)] == [s.episode_id for s in kept]
+    assert [s.episode_id for s in dagger.balanced_subset(new, ref, seed=1)] != [s.episode_id for s in kept]
+
+
+def test_balanced_subset_without_a_class_of_the_reference_adds_nothing():
+    ref = _samples({STOP: 1, FORWARD: 1}, "b")
+    assert dagger.balanced_subset(_samples({FORWARD: 9, LEFT: 5}, "d"), ref, seed=0) == []
+    assert dagger.balanced_subset([], ref, seed=0) == []
+    # a class the reference lacks is dropped; the others keep their shares
+    kept = dagger.balanced_subset(_samples({STOP: 2, FORWARD: 5, LEFT: 5}, "d"), ref, seed=0)
+    assert sorted(s.target[0] for s in kept) == [STOP, STOP, FORWARD, FORWARD]
+
+
+def test_dagger_balance_is_off_by_default():
+    assert load_config("smoke/train-tiny-depth-pos").config.train.dagger_balance is False

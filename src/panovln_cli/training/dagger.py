@@ -309,14 +309,22 @@ def run_dagger(cfg: Any, out: Path, dist: DistInfo, *, episodes: list[Any], samp
                                                   for e in new_eps]})
         barrier(dist)
         stats = read_json(rdir / "rollouts.rank0.json")["stats"]
+        n_new = n_kept = 0
         for k in range(dist.world_size):  # every rank reads every rank's rollouts
             data = read_json(rdir / f"rollouts.rank{k}.json")
             eps_by_id = {str(e.episode_id): e for e in pool}
             all_eps += [pseudo_episode(eps_by_id[x["source_episode"]], x["record"], r) for x in data["rollouts"]]
-            all_samples += [_sample_from_json(s) for s in data["samples"]]
+            new = [_sample_from_json(s) for s in data["samples"]]
+            if cfg.train.dagger_balance:
+                new = balanced_subset(new, samples, seed=int(cfg.train.seed) * 1000 + r * 10 + k)
+            n_new += len(data["samples"])
+            n_kept += len(new)
+            all_samples += new
         if announce and dist.is_main:
             announce(f"DAgger round {r}: beta {stats['beta']}, {stats['episodes']} rollouts, "
-                     f"{stats['success']} successful; {len(all_samples)} samples in the aggregate")
+                     f"{stats['success']} successful; {len(all_samples)} samples in the aggregate"
+                     + (f" (class-balanced: kept {n_kept} of its {n_new} new states)" if cfg.train.dagger_balance
+                        else ""))
         # one frame cache for all phases (OUT/frames unless train.frame_cache_dir)
         _, _, dataset = prepare_data(cfg, Path(out), dist, progress, episodes=all_eps, samples=all_samples)
         if resume and (rdir / "final").is_dir():
@@ -324,6 +332,32 @@ def run_dagger(cfg: Any, out: Path, dist: DistInfo, *, episodes: list[Any], samp
             continue
         result = train_once(cfg, rdir, dist, dataset, policy=policy, net=net, resume=resume, progress=progress)
     return result
+
+
+def balanced_subset(new: list[TrainSample], reference: list[TrainSample], seed: int) -> list[TrainSample]:
+    """The largest seeded subset of ``new`` whose first-action class shares equal ``reference``'s.
+
+    A round's roll-outs visit mostly states the learner got wrong, whose expert label is a turn; adding
+    them all shifts the aggregate away from stopping and going forward (``train.dagger_balance``). Each
+    class keeps ``round(K * share)`` states, K as large as the scarcest class allows; a class absent from
+    ``reference`` keeps none. Order within the result follows ``new``."""
+    import random
+    from collections import Counter, defaultdict
+
+    ref = Counter(s.target[0] for s in reference)
+    total = sum(ref.values())
+    if not new or not total:
+        return []
+    by_class: dict[int, list[int]] = defaultdict(list)
+    for i, s in enumerate(new):
+        by_class[s.target[0]].append(i)
+    k_total = min(len(by_class.get(c, [])) / (n / total) for c, n in ref.items() if n)
+    rng = random.Random(seed)
+    keep: set[int] = set()
+    for c, idx in sorted(by_class.items()):
+        k = min(len(idx), round(k_total * ref.get(c, 0) / total))
+        keep.update(rng.sample(idx, k))
+    return [s for i, s in enumerate(new) if i in keep]
 
 
 def _rotations(ep: Any) -> list[list[float]]:

@@ -76,5 +76,9 @@ class TrainConfig(Section):
     dagger_beta: list[float] = Field(default_factory=lambda: [0.5])
     dagger_episodes: int | None = Field(None, ge=1, description="roll out this many training episodes per "
                                         "DAgger round (drawn with train.seed; default: all)")
+    dagger_balance: bool = Field(False, description="class-balanced DAgger aggregate: each round keeps a seeded "
+                                 "subset of its new states whose first-action shares (stop / forward / left / "
+                                 "right) equal those of the behaviour-cloning data, instead of all of them; "
+                                 "off = plain DAgger (the paper has no DAgger)")
     dagger_init: str | None = Field(None, description="start the DAgger rounds from this policy checkpoint "
                                     "instead of an expert (behaviour-cloning) phase; needs train.dagger_rounds > 0")
