@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from panovln_cli.config import load_config
+from panovln_cli.parent_watch import PARENT_POLL_S
 from panovln_cli.training import prep_pool
 
 SMALL = ["bench.houses_train=1", "bench.houses_val_unseen=1", "bench.houses_val_dev=0", "bench.episodes_per_house=3",
@@ -170,7 +171,7 @@ def test_workers_exit_when_the_training_is_killed(tmp_path):
         assert all(_running(p) for p in pids)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        deadline = time.time() + 10 * prep_pool.PARENT_POLL_S + 5
+        deadline = time.time() + 10 * PARENT_POLL_S + 5
         while any(_running(p) for p in pids) and time.time() < deadline:
             time.sleep(0.2)
         assert not any(_running(p) for p in pids), "pool workers outlived the killed training"

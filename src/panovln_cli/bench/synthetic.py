@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -239,7 +240,10 @@ def build_synthetic_benchmark(cfg: Any, out_dir: str | Path | None = None,
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        from ..parent_watch import exit_with_parent
+
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=exit_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             futs = {pool.submit(build_house, cfg, item, str(out)): item for item in plan}
             for fut in as_completed(futs):
                 done(*fut.result(), futs[fut])

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -137,7 +138,10 @@ def build_dataset(cfg: Any, out_dir: str | Path, *, progress: Progress | None = 
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        from ..parent_watch import exit_with_parent
+
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=exit_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             futs = [pool.submit(run_scene, cfg_data, it, str(out)) for it in todo]
             for fut in as_completed(futs):
                 info = fut.result()

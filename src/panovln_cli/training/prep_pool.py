@@ -10,6 +10,8 @@ import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from ..parent_watch import exit_with_parent
+
 _SIMS: Any = None  # this worker's SimulatorPerScenesDir (set by the pool initializer)
 
 
@@ -27,30 +29,12 @@ def default_prep_workers(configured: int | None, world_size: int) -> int:
     return max(1, min(2, cores))
 
 
-PARENT_POLL_S = 1.0  # how often a worker checks that the process that started it is alive
-
-
-def _exit_with_parent(parent: int, poll_s: float = PARENT_POLL_S) -> None:
-    """End this worker (a daemon thread's loop) once ``parent`` is gone: a training killed with SIGTERM
-    or SIGKILL runs no clean-up, and its workers would go on rolling out for minutes on cores the next
-    job needs."""
-    import threading
-    import time
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(poll_s)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="prep-pool-parent-watch", daemon=True).start()
-
-
 def _init_worker(sim_cfg: Any, parent: int | None = None) -> None:
     global _SIMS
     import atexit
 
     if parent is not None:
-        _exit_with_parent(parent)
+        exit_with_parent(parent)
 
     from ..sim.base import SimulatorPerScenesDir
 
