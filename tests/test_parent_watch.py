@@ -4,25 +4,17 @@ process that started them is killed, instead of working on for minutes."""
 from __future__ import annotations
 
 import os
-import signal
-import subprocess
 import sys
-import time
 
 import pytest
 
-from panovln_cli.parent_watch import PARENT_POLL_S
+from pool_helpers import HOLD_TASK, assert_workers_die_with_parent
 
-POOL_SCRIPT = '''
-import multiprocessing as mp, os, sys, time
+POOL_SCRIPT = HOLD_TASK + '''
+import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
 from panovln_cli.parent_watch import exit_with_parent
-
-def hold(out):
-    Path(out, str(os.getpid())).write_text("")
-    time.sleep(120)
 
 if __name__ == "__main__":
     out = sys.argv[1]
@@ -33,47 +25,9 @@ if __name__ == "__main__":
 '''
 
 
-def _running(pid: int) -> bool:
-    """A process that exists and is not a zombie (an orphan's zombie may wait for a reaper)."""
-    from pathlib import Path
-
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except (FileNotFoundError, ProcessLookupError):
-        return False
-    return fields[0] != "Z"
-
-
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_pool_workers_exit_when_their_parent_is_killed(tmp_path):
-    script = tmp_path / "pool.py"
-    script.write_text(POOL_SCRIPT)
-    out = tmp_path / "pids"
-    out.mkdir()
-    proc = subprocess.Popen([sys.executable, str(script), str(out)])
-    try:
-        deadline = time.time() + 120
-        while len(list(out.iterdir())) < 2 and time.time() < deadline and proc.poll() is None:
-            time.sleep(0.2)
-        pids = [int(p.name) for p in out.iterdir()]
-        assert len(pids) == 2, f"the workers did not start (pool exited with {proc.poll()})"
-        assert all(_running(p) for p in pids)
-        time.sleep(2 * PARENT_POLL_S)
-        assert all(_running(p) for p in pids), "workers must keep working while their parent lives"
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-        deadline = time.time() + 10 * PARENT_POLL_S + 5
-        while any(_running(p) for p in pids) and time.time() < deadline:
-            time.sleep(0.2)
-        assert not any(_running(p) for p in pids), "pool workers outlived their killed parent"
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        for p in out.iterdir():
-            try:
-                os.kill(int(p.name), signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+    assert_workers_die_with_parent(POOL_SCRIPT, tmp_path)
 
 
 class _Recorded(Exception):

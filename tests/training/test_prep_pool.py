@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from panovln_cli.config import load_config
-from panovln_cli.parent_watch import PARENT_POLL_S
 from panovln_cli.training import prep_pool
+from pool_helpers import HOLD_TASK, assert_workers_die_with_parent
 
 SMALL = ["bench.houses_train=1", "bench.houses_val_unseen=1", "bench.houses_val_dev=0", "bench.episodes_per_house=3",
          "bench.val_seen_per_house=0", "sim.erp_height=32", "policy.current_erp_size=[64,32]",
@@ -121,14 +121,7 @@ def test_batched_dagger_rollouts_equal_one_episode_at_a_time(small):
     assert not (d / "r2" / "rollout-policy").exists()  # the weights the workers loaded are removed
 
 
-WORKER_SCRIPT = '''
-import os, sys, time
-from pathlib import Path
-
-def hold(out):
-    Path(out, str(os.getpid())).write_text("")
-    time.sleep(120)
-
+WORKER_SCRIPT = HOLD_TASK + '''
 if __name__ == "__main__":
     from panovln_cli.config import load_config
     from panovln_cli.training import prep_pool
@@ -137,49 +130,7 @@ if __name__ == "__main__":
 '''
 
 
-def _running(pid: int) -> bool:
-    """A process that exists and is not a zombie (an orphan's zombie may wait for a reaper)."""
-    from pathlib import Path
-
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except (FileNotFoundError, ProcessLookupError):
-        return False
-    return fields[0] != "Z"
-
-
 @pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="reads /proc")
 def test_workers_exit_when_the_training_is_killed(tmp_path):
     """A training killed with SIGKILL runs no clean-up; its pool workers notice and exit within seconds."""
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    script = tmp_path / "pool.py"
-    script.write_text(WORKER_SCRIPT)
-    out = tmp_path / "pids"
-    out.mkdir()
-    proc = subprocess.Popen([sys.executable, str(script), str(out)])
-    try:
-        deadline = time.time() + 120
-        while len(list(out.iterdir())) < 2 and time.time() < deadline and proc.poll() is None:
-            time.sleep(0.2)
-        pids = [int(p.name) for p in out.iterdir()]
-        assert len(pids) == 2, f"the workers did not start (pool exited with {proc.poll()})"
-        assert all(_running(p) for p in pids)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-        deadline = time.time() + 10 * PARENT_POLL_S + 5
-        while any(_running(p) for p in pids) and time.time() < deadline:
-            time.sleep(0.2)
-        assert not any(_running(p) for p in pids), "pool workers outlived the killed training"
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        for p in out.iterdir():
-            try:
-                os.kill(int(p.name), signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+    assert_workers_die_with_parent(WORKER_SCRIPT, tmp_path)
