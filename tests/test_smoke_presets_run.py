@@ -21,7 +21,7 @@ SMOKE = sorted(p.stem for p in (presets_root() / "smoke").glob("*.yaml"))
 COMMAND = {
     "synthetic-bench": "build-data", "synthetic-bench-tiny": "build-data",
     "train-tiny": "train", "train-tiny-recovery": "train", "train-tiny-depth": "train",
-    "train-tiny-depth-pos": "train", "train-tiny-panovggt": "train", "train-tiny-perspective": "train",
+    "train-tiny-depth-pos": "train", "train-tiny-panovggt": "train", "train-tiny-panovggt-pos": "train", "train-tiny-perspective": "train",
     "train-tiny-depth-pos-qwen3-vl": "train", "train-tiny-depth-pos-qwen2.5-vl": "train",
     "pretrain-panovggt-tiny": "geometry-pretrain",
     "eval-base": "eval", "eval-ablation": "eval", "eval-forward": "eval", "eval-oracle": "eval",
