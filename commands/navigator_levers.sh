@@ -5,6 +5,7 @@
 # baseline on the same episodes (panovln metrics --paired: difference and its 95% bootstrap interval).
 #
 #   commands/navigator_levers.sh                           # every lever: ~1.1 h of training each on 2 cores
+#   STEPS=40000 SELECT_STEPS="20000 30000 40000" LEVERS=houses commands/navigator_levers.sh
 #   LEVERS="baseline curriculum" commands/navigator_levers.sh
 #
 # Levers (LEVERS; default all, baseline first):
@@ -14,11 +15,17 @@
 #   curriculum   train.curriculum_steps=8000 train.curriculum_start=0.25 (shortest routes first)
 #   lr1e2        train.language_lr=1e-2 train.projector_lr=1e-2 (3.3x the preset's 3e-3, the middle of the LR
 #                finder's flat region; vision tower and merger stay at 3e-4)
+#   houses       bench.houses_train=HOUSES (default 60) in HOUSES_DIR (default data/synthetic-train$HOUSES):
+#                more training houses; houses 000-029 and their episodes are the baseline's, so the frame cache
+#                serves them, and it rolls out its own recovery data; evaluated on the same val_dev. 60 houses
+#                at 20,000 updates: not better (results/levers/houses60.md); with STEPS=40000 it is the "more
+#                houses and a longer schedule" run
 #
 # Environment: OUT (default runs/levers), PRESET (smoke/train-tiny-depth-pos), STEPS (updates, 20000),
 # SELECT_STEPS (checkpoints evaluated, "14000 17000 20000"), WORKERS (eval processes, 2), EPISODES (per
 # evaluation, 0 = all 60 of val_dev), BENCH_SETS (--set flags for every call, e.g. another benchmark),
-# TRAIN_SETS (training only, e.g. a frame cache: --set train.frame_cache_dir=data/frames-train30).
+# TRAIN_SETS (training only, e.g. a frame cache: --set train.frame_cache_dir=data/frames-train30), HOUSES and
+# HOUSES_DIR (the houses lever; its flags come after BENCH_SETS, so its benchmark wins for its training).
 # Output: OUT/NAME (a training run), OUT/NAME/eval-val_dev-STEP, OUT/NAME/paired-STEP/metrics.md (lever minus
 # baseline), OUT/behaviour.md (SR, SPL, stop rate, stop precision/recall, collisions of every evaluation).
 # Resumable: a finished training (OUT/NAME/final) or evaluation (summary.json) is skipped, an unfinished
@@ -31,7 +38,9 @@ STEPS=${STEPS:-20000}
 SELECT_STEPS=${SELECT_STEPS:-"14000 17000 20000"}
 WORKERS=${WORKERS:-2}
 EPISODES=${EPISODES:-0}
-LEVERS=${LEVERS:-"baseline history10 progress curriculum lr1e2"}
+LEVERS=${LEVERS:-"baseline history10 progress curriculum lr1e2 houses"}
+HOUSES=${HOUSES:-60}
+HOUSES_DIR=${HOUSES_DIR:-data/synthetic-train$HOUSES}
 read -r -a bench_sets <<< "${BENCH_SETS:-}"
 read -r -a train_sets <<< "${TRAIN_SETS:-}"
 episodes=(); if (( EPISODES > 0 )); then episodes=(--episodes "$EPISODES"); fi
@@ -43,7 +52,8 @@ lever_sets() {  # lever_sets NAME: the --set flags of one lever
     progress) echo "--set policy.progress_head=true --set train.progress_weight=1.0" ;;
     curriculum) echo "--set train.curriculum_steps=8000 --set train.curriculum_start=0.25" ;;
     lr1e2) echo "--set train.language_lr=1e-2 --set train.projector_lr=1e-2" ;;
-    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2)" >&2; return 2 ;;
+    houses) echo "--set bench.synthetic_dir=$HOUSES_DIR --set bench.houses_train=$HOUSES" ;;
+    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses)" >&2; return 2 ;;
   esac
 }
 
@@ -64,7 +74,7 @@ for name in $LEVERS; do
     resume=(); [[ -f $dir/meta.json ]] && resume=(--resume)
     say "training $name: ${sets[*]:-(the recipe as shipped)}"
     panovln train -c "$PRESET" --out "$dir" "${resume[@]}" --set "train.max_steps=$STEPS" \
-      "${sets[@]}" "${bench_sets[@]}" "${train_sets[@]}"
+      "${bench_sets[@]}" "${sets[@]}" "${train_sets[@]}"
   fi
   for st in $SELECT_STEPS; do
     ck=$(printf "%s/checkpoints/step-%06d" "$dir" "$st")

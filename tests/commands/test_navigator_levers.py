@@ -2,11 +2,13 @@
 
 Baseline and one lever (the curriculum), 2 updates each, checkpoints at steps 1 and 2 evaluated on 2 val_dev
 episodes; the paired comparison and the behaviour table are written, the baseline's recovery roll-outs are
-reused by the lever, and a second invocation skips every phase.
+reused by the lever, and a second invocation skips every phase. The houses lever trains on its own benchmark
+(HOUSES houses in HOUSES_DIR) and is evaluated on the shared one.
 """
 
 from __future__ import annotations
 
+import json
 import subprocess
 from pathlib import Path
 
@@ -48,3 +50,19 @@ def test_unknown_lever_fails_before_any_work(tmp_path):
     res = _run(env)
     assert res.returncode == 2 and "unknown lever 'nonsense'" in res.stderr
     assert not (Path(env["OUT"]) / "baseline").exists()
+
+
+def test_houses_lever_trains_on_its_own_benchmark_and_evaluates_on_the_shared_val_dev(tmp_path):
+    houses_dir = tmp_path / "bench-houses2"
+    env = _env(tmp_path, LEVERS="houses", HOUSES="2", HOUSES_DIR=str(houses_dir), STEPS="1", SELECT_STEPS="1",
+               TRAIN_SETS="--set train.save_every=1 --set policy.history_max_frames=1 --set sim.erp_height=64 "
+                          "--set policy.current_erp_size=[128,64] --set policy.history_erp_size=[64,32]")
+    env["BENCH_SETS"] += " --set bench.houses_val_dev=1"
+    res = _run(env)
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
+    run = Path(env["OUT"]) / "houses"
+    resolved = (run / "config.resolved.yaml").read_text()
+    assert f"synthetic_dir: {houses_dir}" in resolved and "houses_train: 2" in resolved
+    assert json.loads((houses_dir / "manifest.json").read_text())["splits"]["train"]["houses"] == 2
+    ev = (run / "eval-val_dev-1" / "config.resolved.yaml").read_text()
+    assert f"synthetic_dir: {env['BENCH_DIR']}" in ev and "houses_train: 1" in ev  # the baseline's benchmark
