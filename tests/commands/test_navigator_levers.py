@@ -15,6 +15,8 @@ from pathlib import Path
 from commands.test_cpu_paper import ROOT, _env, _stamps
 
 SCRIPT = ROOT / "commands" / "navigator_levers.sh"
+TINY_TRAIN_SETS = ("--set train.save_every=1 --set policy.history_max_frames=1 --set sim.erp_height=64 "
+                   "--set policy.current_erp_size=[128,64] --set policy.history_erp_size=[64,32]")
 
 
 def _run(env: dict[str, str]) -> subprocess.CompletedProcess:
@@ -23,8 +25,7 @@ def _run(env: dict[str, str]) -> subprocess.CompletedProcess:
 
 def test_levers_recipe_runs_compares_and_resumes(tmp_path):
     env = _env(tmp_path, LEVERS="baseline curriculum", STEPS="2", SELECT_STEPS="1 2",
-               TRAIN_SETS="--set train.save_every=1 --set policy.history_max_frames=1 --set sim.erp_height=64 "
-                          "--set policy.current_erp_size=[128,64] --set policy.history_erp_size=[64,32]")
+               TRAIN_SETS=TINY_TRAIN_SETS)
     env["BENCH_SETS"] += " --set bench.houses_val_dev=1"
     res = _run(env)
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
@@ -55,8 +56,7 @@ def test_unknown_lever_fails_before_any_work(tmp_path):
 def test_houses_lever_trains_on_its_own_benchmark_and_evaluates_on_the_shared_val_dev(tmp_path):
     houses_dir = tmp_path / "bench-houses2"
     env = _env(tmp_path, LEVERS="houses", HOUSES="2", HOUSES_DIR=str(houses_dir), STEPS="1", SELECT_STEPS="1",
-               TRAIN_SETS="--set train.save_every=1 --set policy.history_max_frames=1 --set sim.erp_height=64 "
-                          "--set policy.current_erp_size=[128,64] --set policy.history_erp_size=[64,32]")
+               TRAIN_SETS=TINY_TRAIN_SETS)
     env["BENCH_SETS"] += " --set bench.houses_val_dev=1"
     res = _run(env)
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
