@@ -264,15 +264,23 @@ class DepthPatchEncoder(GeometryEncoder):
 
     name = "depth"
     patch_size = DEPTH_PATCH
-    needs_depth = True
 
-    def __init__(self, input_size, positional: bool = False):
+    def __init__(self, input_size, positional: bool = False, estimator=None):
         self.positional = bool(positional)
         extra = DEPTH_POSITION_CHANNELS if self.positional else 0
         super().__init__(input_size, DEPTH_SUBCELLS * DEPTH_SUBCELLS + 1 + extra, DEPTH_PATCH)
+        self.estimator = estimator  # a RangeEstimator (plain object: not in the state dict) or None
+
+    @property
+    def needs_depth(self) -> bool:
+        """Whether the input is the simulator's range (``False``: RGB through :attr:`estimator`)."""
+        return self.estimator is None
 
     def preprocess(self, depth) -> torch.Tensor:
-        """float range ``(B, H, W)`` / ``(H, W)`` in metres → ``(B, 1, h, w)`` at ``input_size``."""
+        """float range ``(B, H, W)`` / ``(H, W)`` in metres → ``(B, 1, h, w)`` at ``input_size``; with an
+        :attr:`estimator`, uint8 RGB panoramas ``(B, H, W, 3)`` whose range it predicts first."""
+        if self.estimator is not None:
+            depth = self.estimator.predict(depth.detach().cpu().numpy() if torch.is_tensor(depth) else depth)
         arr = depth.detach().cpu().numpy() if torch.is_tensor(depth) else np.asarray(depth)
         if arr.ndim == 2:
             arr = arr[None]
@@ -322,9 +330,15 @@ def build_geometry_encoder(geom_cfg, device=None, dtype=None) -> GeometryEncoder
     name = geom_cfg.encoder
     if name == "none":
         return None
+    from .range_estimator import RangeEstimator, check_range_config
+
+    check_range_config(geom_cfg)
     w, h = geom_cfg.input_size
     if name == "depth":
-        return DepthPatchEncoder((w, h), positional=getattr(geom_cfg, "positional", False)).freeze()
+        rgb = getattr(geom_cfg, "range_from_rgb", None)
+        estimator = RangeEstimator.load(rgb, device=device, dtype=dtype) if rgb else None
+        return DepthPatchEncoder((w, h), positional=getattr(geom_cfg, "positional", False),
+                                 estimator=estimator).freeze()
     if name == "panovggt":
         cfg = (PanoVGGTConfig.tiny() if geom_cfg.tiny else PanoVGGTConfig()).with_image_size(h, w)
         if w % cfg.patch_size or h % cfg.patch_size:

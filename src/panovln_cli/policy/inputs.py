@@ -170,8 +170,15 @@ def render_height(sim_height: int, size: tuple[int, int] | None) -> int:
 def geometry_image(img: np.ndarray, geometry_cfg: Any, depth: np.ndarray | None = None) -> np.ndarray:
     """The geometry encoder's input: the full panorama resized to the encoder's input size
     (:func:`geometry_input_size`, W × H; no resize when it arrives at that size) — the RGB one, or
-    for ``encoder: depth`` the range panorama ``depth`` (float32 metres)."""
+    for ``encoder: depth`` the range panorama ``depth`` (float32 metres), or with
+    ``geometry.range_from_rgb`` the full RGB panorama as it is (the range network predicts its range)."""
     w, h = geometry_input_size(geometry_cfg)
+    if geometry_cfg.encoder == "depth" and getattr(geometry_cfg, "range_from_rgb", None):
+        img = _check_rgb(img, "current observation")  # its range network resizes it (policy/range_estimator.py)
+        if not _is_erp(img):
+            raise DataError(f"the range network sees the full panorama (W = 2H), got {img.shape[1]}x{img.shape[0]}",
+                            where="policy.geometry.range_from_rgb", fix="pass the uncropped current ERP")
+        return img
     if geometry_cfg.encoder == "depth":
         from .geometry import depth_input
 

@@ -92,7 +92,8 @@ def _not_a_checkpoint(path: str) -> DataError:
 
 def checkpoint_policy_config(path: str, runtime: PolicyConfig | None = None) -> PolicyConfig:
     """The policy settings a checkpoint directory was saved with (its ``panovln_policy.json``), with
-    ``runtime``'s run-time fields (device, dtype, caches, threads, a stop gate set at run time)."""
+    ``runtime``'s run-time fields (device, dtype, caches, threads, a stop gate or a range network set at
+    run time)."""
     pfile = os.path.join(path, POLICY_FILE)
     if not os.path.isfile(pfile):
         raise _not_a_checkpoint(str(path))
@@ -104,6 +105,8 @@ def checkpoint_policy_config(path: str, runtime: PolicyConfig | None = None) -> 
         data.update({k: getattr(runtime, k) for k in RUNTIME_FIELDS})
         if runtime.stop_min_confidence is not None:  # set at run time: overrides the checkpoint's
             data["stop_min_confidence"] = runtime.stop_min_confidence
+        if runtime.geometry.range_from_rgb:  # where the depth encoder's range comes from: run time too
+            data["geometry"] = {**dict(data.get("geometry") or {}), "range_from_rgb": runtime.geometry.range_from_rgb}
     try:
         return PolicyConfig(**data)
     except Exception as e:
@@ -191,7 +194,7 @@ class PanoVLNPolicy:
     def needs_depth(self) -> bool:
         """Whether a call needs ``PolicyInput.depth`` (the ``depth`` geometry encoder)."""
         return bool(self.network.uses_geometry and self.cfg.geometry.encoder == "depth"
-                    and self.cfg.observation != "perspective")
+                    and not self.cfg.geometry.range_from_rgb and self.cfg.observation != "perspective")
 
     @property
     def render_size(self) -> tuple[int, int] | None:

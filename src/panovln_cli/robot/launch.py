@@ -50,9 +50,10 @@ def build_server_policy(cfg: Any, episode_id: str | None = None) -> tuple[Any, s
     if getattr(policy, "needs_depth", False):
         raise ConfigError("this policy's geometry encoder reads the simulator's depth, which a robot's RGB camera "
                           "never sends", where="policy.geometry.encoder: depth",
-                          fix="serve a policy with an RGB geometry encoder (e.g. smoke/train-tiny-panovggt: the "
-                              "pretrained tiny PanoVGGT) or without geometry; evaluate depth policies with "
-                              "'panovln eval'")
+                          fix="estimate the range from RGB: --set policy.geometry.range_from_rgb="
+                              "checkpoints/panovggt-tiny-depth/panovggt-tiny-depth.safetensors (the pretrained "
+                              "tiny PanoVGGT's range head), or serve a policy with an RGB geometry encoder "
+                              "(smoke/train-tiny-panovggt) or without geometry")
     model_id = (f"panovln:{Path(cfg.policy.checkpoint).name}" if cfg.policy.checkpoint
                 else default_model_id(policy))
     if cfg.policy.name == "oracle":

@@ -29,7 +29,6 @@ Output (``OUT`` = ``--out`` or ``geometry_pretrain.out``)::
 from __future__ import annotations
 
 import io
-import json
 import logging
 import math
 import time
@@ -40,8 +39,16 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, DataError
+from ..errors import ConfigError
 from ..fileio import atomic_write_bytes, atomic_write_json
+from ..policy.range_estimator import (
+    DEPTH_MIN_M,
+    FORMAT,
+    build_depth_model,
+    load_depth_model,
+    predict_log_depth,
+    save_depth_model,
+)
 from .geometry_data import DepthPairs, benchmark_houses, cached_pairs, digest, render_pairs, split_pairs
 
 __all__ = ["DepthPairs", "PretrainResult", "benchmark_houses", "build_depth_model", "cached_pairs", "depth_loss",
@@ -51,10 +58,8 @@ __all__ = ["DepthPairs", "PretrainResult", "benchmark_houses", "build_depth_mode
 log = logging.getLogger(__name__)
 Progress = Callable[[int, int, str], None]
 
-FORMAT = "panovln-panovggt-depth"
 CHECKPOINT_FILE = "checkpoint.pt"
 METRICS_FILE = "metrics.json"
-DEPTH_MIN_M = 0.05  # log-range floor of targets and predictions
 
 
 def weights_name(tiny: bool = True) -> str:
@@ -80,32 +85,6 @@ def aggregator_config(cfg: Any):
         raise ConfigError(f"PanoVGGT input {w}x{h} is not a multiple of {base.patch_size}",
                           where="policy.geometry.input_size", fix="use [252, 126] (tiny) or [1036, 518]")
     return base.with_image_size(h, w)
-
-
-def build_depth_model(agg_cfg: Any, init_log_depth: float = 0.0):
-    """``nn.ModuleDict(aggregator=Aggregator, depth_head=Sequential(norm, proj))``; ``proj`` maps a patch
-    token to the log ranges of its ``patch²`` pixels (bias = ``init_log_depth``)."""
-    from collections import OrderedDict
-
-    from torch import nn
-
-    from ..policy.panovggt import Aggregator
-
-    d, p2 = agg_cfg.feature_dim, agg_cfg.patch_size ** 2
-    head = nn.Sequential(OrderedDict(norm=nn.LayerNorm(d), proj=nn.Linear(d, p2)))
-    nn.init.trunc_normal_(head.proj.weight, std=0.02)
-    nn.init.constant_(head.proj.bias, float(init_log_depth))
-    return nn.ModuleDict({"aggregator": Aggregator(agg_cfg), "depth_head": head})
-
-
-def predict_log_depth(model: Any, images: Any):
-    """``(B, 3, H, W)`` in [0, 1] → ``(B, H, W)`` predicted log range."""
-    agg = model["aggregator"]
-    p = agg.patch_size
-    grid = agg.feature_grid(images)  # (B, C, hp, wp)
-    b, _, hp, wp = grid.shape
-    x = model["depth_head"](grid.flatten(2).transpose(1, 2))  # (B, hp·wp, p·p)
-    return x.view(b, hp, wp, p, p).permute(0, 1, 3, 2, 4).reshape(b, hp * p, wp * p)
 
 
 def _images(rgb: np.ndarray):
@@ -182,40 +161,6 @@ def evaluate_depth(model: Any, pairs: DepthPairs, *, reference: DepthPairs | Non
         rows = np.median(reference.depth, axis=(0, 2))  # (h,): the median range of each latitude
         out["row_median"] = depth_metrics(np.broadcast_to(rows[None, :, None], gt.shape), gt)
     return out
-
-
-def save_depth_model(model: Any, path: str | Path, agg_cfg: Any) -> Path:
-    """One safetensors file: ``aggregator.*`` (loadable by ``load_panovggt``) + ``depth_head.*``."""
-    from safetensors.torch import save
-
-    tensors = {k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}
-    # one metadata key: safetensors writes several in hash order, and the same run must give the same bytes
-    meta = {"panovln": json.dumps({"format": FORMAT, "panovggt_config": asdict(agg_cfg)}, sort_keys=True)}
-    return atomic_write_bytes(path, save(tensors, metadata=meta))
-
-
-def load_depth_model(path: str | Path, agg_cfg: Any = None):
-    """The aggregator + depth head written by :func:`save_depth_model` (its own config unless given)."""
-    from safetensors import safe_open
-    from safetensors.torch import load_file
-
-    from ..policy.panovggt import PanoVGGTConfig
-
-    try:
-        with safe_open(str(path), "pt") as f:
-            meta = f.metadata() or {}
-        state = load_file(str(path))
-    except Exception as e:
-        raise DataError(f"cannot read the pretrained geometry encoder: {e}", where=str(path)) from e
-    if agg_cfg is None:
-        raw = json.loads(meta.get("panovln", "{}")).get("panovggt_config")
-        if not raw:
-            raise DataError("the file holds no PanoVGGT config (not written by save_depth_model)", where=str(path),
-                            fix="pass the aggregator config (e.g. PanoVGGTConfig.tiny())")
-        agg_cfg = PanoVGGTConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
-    model = build_depth_model(agg_cfg)
-    model.load_state_dict(state, strict=True)
-    return model
 
 
 # ---------------------------------------------------------------- training

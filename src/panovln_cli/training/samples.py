@@ -110,10 +110,11 @@ def frame_keys(sample: TrainSample, cfg: Any) -> tuple[FrameKey, list[FrameKey]]
 
 
 def depth_key(sample: TrainSample, cfg: Any) -> FrameKey | None:
-    """The current range panorama of a sample, when the geometry encoder is ``depth`` (else None)."""
+    """The current range panorama of a sample, when the geometry encoder is ``depth`` and reads the
+    simulator's range (else None)."""
     g = cfg.policy.geometry
-    if g.encoder != "depth" or cfg.policy.observation == "perspective":
-        return None
+    if g.encoder != "depth" or g.range_from_rgb or cfg.policy.observation == "perspective":
+        return None  # (range_from_rgb: the range is predicted from the current RGB frame)
     return FrameKey(sample.scene_id, sample.episode_id, sample.step, tuple(g.input_size), "depth", sample.trajectory)
 
 

@@ -45,6 +45,12 @@ class GeometryConfig(Section):
     positional: bool = Field(False, description="encoder 'depth': append sin/cos of each patch's longitude and "
                              "latitude to its features, as a learned encoder's tokens carry their position")
     zero_init: bool = Field(False, description="zero the fusion MLP's last layer, so untrained fusion is the identity")
+    range_from_rgb: str | None = Field(None, description="encoder 'depth': estimate the range panorama from the "
+                                       "current RGB one with this frozen range network (a file written by 'panovln "
+                                       "train --geometry-pretrain', e.g. checkpoints/panovggt-tiny-depth/"
+                                       "panovggt-tiny-depth.safetensors) instead of reading the simulator's depth, "
+                                       "so the policy needs RGB only (robots). Set at run time, it overrides a "
+                                       "checkpoint's setting; not in the paper")
 
 
 class TinySizes(Section):
