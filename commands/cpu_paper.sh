@@ -25,9 +25,10 @@
 # every row); a DAgger round ~12 min of roll-outs + DAGGER_STEPS=3,000 updates ~14 min; one evaluation
 # of 60 episodes 1-3 min with the shipped checkpoint, budgeted 5 min for 6,000-update policies (weaker
 # ones wander up to eval.max_steps). build-data and the robot trials are estimates, not measurements.
-# The robot trials' ~1.5 min assume a robot policy that stops: the RGB ROBOT_CHECKPOINT (tiny-synthetic) stops in
-# 15% of episodes, so most trials run to robot.max_calls (200 calls x ~3 s of delay + motion, ~10 min; the first
-# sync-cge trial was still going after 140 s when it was stopped), i.e. ~7 h for the table, not 1 h.
+# The robot trials' ~1.5 min assume a robot policy that stops: the default ROBOT_CHECKPOINT is the shipped depth
+# navigator reading the range its ROBOT_RANGE network predicts from RGB (it stops in 92-95% of episodes,
+# results/levers/rgb-range.md); the older RGB-only tiny-synthetic stops in 15%, so with it most trials run to
+# robot.max_calls (200 calls x ~3 s of delay + motion, ~10 min), i.e. ~7 h for the table, not 1 h.
 #
 #   | table                | trainings (reused)                 | evaluations             | budget  |
 #   |----------------------|------------------------------------|-------------------------|---------|
@@ -51,8 +52,9 @@
 # horizon table selects something, its best H per observation), REPORT_SPLIT (default val_unseen: every
 # row is reported there; no row picks a checkpoint, each is its final one), WORKERS (eval processes,
 # default 2), ROWS (tables to run), CHECKPOINT (default checkpoints/tiny-synthetic-depth, selected on
-# val_dev by commands/train_navigator.sh), ROBOT_CHECKPOINT (default checkpoints/tiny-synthetic: the
-# robot sends RGB only, the depth checkpoint is refused there), FIXED_KS, HORIZONS, SCALES, DAGGER_STEPS,
+# val_dev by commands/train_navigator.sh), ROBOT_CHECKPOINT (default the same checkpoint: the robot sends
+# RGB only, so it reads the range ROBOT_RANGE predicts from RGB, policy.geometry.range_from_rgb; default
+# checkpoints/panovggt-tiny-depth/panovggt-tiny-depth.safetensors, empty = none, e.g. for an RGB policy), FIXED_KS, HORIZONS, SCALES, DAGGER_STEPS,
 # DAGGER_EPISODES, DAGGER_BETA, DAGGER_LR, ROUTE_SCENES / ROUTES_PER_SCENE (build-data), FRAMES (frame
 # cache, default OUT/frames), BENCH_DIR (the evaluation benchmark, default data/synthetic), BENCH_SETS
 # (--set flags for every train/eval/robot call, e.g. a tiny benchmark), TRAIN_SETS / EVAL_SETS (--set
@@ -73,7 +75,8 @@ WORKERS=${WORKERS:-2}
 ALL_TABLES="cge-ablation horizon sampling geometry-encoder data-composition backbone data-scale realworld-efficiency action-uncertainty"
 ROWS=${ROWS:-$ALL_TABLES}
 CHECKPOINT=${CHECKPOINT:-checkpoints/tiny-synthetic-depth}
-ROBOT_CHECKPOINT=${ROBOT_CHECKPOINT:-checkpoints/tiny-synthetic}
+ROBOT_CHECKPOINT=${ROBOT_CHECKPOINT:-checkpoints/tiny-synthetic-depth}
+ROBOT_RANGE=${ROBOT_RANGE-checkpoints/panovggt-tiny-depth/panovggt-tiny-depth.safetensors}
 FIXED_KS=${FIXED_KS:-"1 2 4 6 8 12 18"}
 HORIZONS=${HORIZONS:-"1 4 8 18"}
 SCALES=${SCALES:-"300 600 900"}
@@ -96,6 +99,7 @@ read -r -a bench_sets <<< "${BENCH_SETS:-}"
 read -r -a train_sets <<< "${TRAIN_SETS:-}"
 read -r -a eval_sets <<< "${EVAL_SETS:-}"
 read -r -a robot_sets <<< "${ROBOT_SETS:-}"
+if [[ -n $ROBOT_RANGE ]]; then robot_sets=(--set "policy.geometry.range_from_rgb=$ROBOT_RANGE" "${robot_sets[@]}"); fi
 episodes=(); if (( EPISODES > 0 )); then episodes=(--episodes "$EPISODES"); fi
 FULL=smoke/train-tiny-depth-pos  # the shipped navigator's recipe: the "full model" of the CPU tables
 
@@ -302,7 +306,7 @@ table_realworld_efficiency() {
   local t=realworld-efficiency d=$OUT/realworld-efficiency setting mode strat ep dir pid logs=() delay eps=()
   start_table $t
   delay=$(python -c "print($NETWORK_DELAY_S + $INFERENCE_DELAY_S)")
-  note $t "simulated robot (camera 1.5 m, tables/realworld/sim-rehearsal), $ROBOT_CHECKPOINT (RGB; the depth checkpoint is refused on a robot), $ROBOT_TRIALS $REPORT_SPLIT episodes per setting"
+  note $t "simulated robot (camera 1.5 m, tables/realworld/sim-rehearsal; the policy was trained at the simulator's 1.25 m), $ROBOT_CHECKPOINT on RGB only${ROBOT_RANGE:+ (range predicted by $ROBOT_RANGE)}, $ROBOT_TRIALS $REPORT_SPLIT episodes per setting"
   note $t "each request is delayed by $delay s: the paper's 272 ms network overhead ($NETWORK_DELAY_S) + $INFERENCE_DELAY_S s emulated inference (paper Latency 1.08 s - network), injected by the client (robot.sim_network_delay_s, half each way); the tiny model's own CPU time comes on top"
   note $t "not at CPU scale: the other methods' rows (NaVid, NaVILA, StreamVLN, JanusVLN) and the Go2 itself; SR/NE per setting come from $d/all"
   mapfile -t eps < <(python - "$BENCH_DIR/episodes/$REPORT_SPLIT/$REPORT_SPLIT.json.gz" "$ROBOT_TRIALS" <<'PY'

@@ -124,3 +124,24 @@ def test_the_robot_server_accepts_a_depth_policy_with_a_range_network(range_file
     assert not policy.needs_depth
     with pytest.raises(ConfigError, match="range_from_rgb"):
         build_server_policy(_cfg())
+
+
+def test_teacher_forcing_trains_the_fusion_on_predicted_range_and_leaves_the_estimator_frozen(range_file):
+    from panovln_cli.policy.inputs import build_training_example, collate_training
+
+    cfg = _cfg(f"policy.geometry.range_from_rgb={range_file}")
+    with torch_threads(1):
+        pol = make_policy("panovln", cfg)
+        net = pol.network
+        frames = [_rgb(s, h=64) for s in range(3)]  # the training frame cache's current size (128x64 here)
+        examples = [build_training_example(net.backbone, cfg.policy, "go to the kitchen", frames[-1], frames[:2],
+                                           ["forward"] * 18, vocab=pol.vocab, geometry_cfg=cfg.policy.geometry)
+                    for _ in range(2)]  # no depth given
+        batch = collate_training(examples, pad_token_id=0)
+        assert batch["geometry_input"].shape == (2, 64, 128, 3) and batch["geometry_input"].dtype == np.uint8
+        net.train()
+        out = net(batch)
+        out.loss.backward()
+    assert torch.isfinite(out.loss)
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in net.fusion.parameters())
+    assert all(p.grad is None for p in net.geometry.estimator.model.parameters())
