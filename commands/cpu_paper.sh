@@ -63,7 +63,8 @@
 # (0.8: the paper's Latency 1.08 s minus the network), ROBOT_SETS, PORT (default 8765).
 # Resumable: a training whose OUT/models/NAME/recipe-trained exists (or DAgger round's dagger-r1/final)
 # is skipped, an unfinished one continues with --resume; an evaluation with summary.json is skipped,
-# an unfinished one continues (finished episodes are kept); a robot trial with TRIAL.jsonl is skipped.
+# an unfinished one continues (finished episodes are kept); a robot trial whose TRIAL.jsonl ends with its end
+# event is skipped, an interrupted one is moved to OUT/realworld-efficiency/interrupted/ and run again.
 # Metrics are recomputed each time (seconds). Every skip prints "skip: ...".
 set -euo pipefail
 OUT=${OUT:-results/cpu/runs}
@@ -300,7 +301,7 @@ table_data_scale() {
 }
 
 # shellcheck source=commands/_server.sh
-source "$(dirname "${BASH_SOURCE[0]}")/_server.sh"  # wait_for_port
+source "$(dirname "${BASH_SOURCE[0]}")/_server.sh"  # wait_for_port, trial_done, set_aside_trial
 
 table_realworld_efficiency() {
   local t=realworld-efficiency d=$OUT/realworld-efficiency setting mode strat ep dir pid logs=() delay eps=()
@@ -318,22 +319,28 @@ PY
   for setting in sync-cge async-cge sync-fixed-$ROBOT_K async-fixed-$ROBOT_K; do
     mode=--sync; [[ $setting == async-* ]] && mode=--async
     strat=(--set cge.strategy=cge); [[ $setting == *fixed* ]] && strat=(--set cge.strategy=fixed --set "cge.fixed_k=$ROBOT_K")
+    pid=
     for ep in "${eps[@]}"; do
       dir=$d/$setting/$ep
-      if [[ -f $dir/TRIAL.jsonl ]]; then say "skip: robot trial $dir (done)"; continue; fi
+      if trial_done "$dir"; then say "skip: robot trial $dir (done)"; continue; fi
+      set_aside_trial "$dir" "$d/interrupted/$setting"
+      if [[ -z $pid ]]; then  # one server per setting (the strategy is the server's); a session per trial
+        panovln serve-robot --server -c tables/realworld/sim-rehearsal --checkpoint "$ROBOT_CHECKPOINT" --port "$PORT" \
+          "${strat[@]}" "${bench_sets[@]}" "${robot_sets[@]}" &
+        pid=$!
+        trap 'kill "$pid" 2>/dev/null || true' EXIT
+        wait_for_port "$PORT" "$pid"
+      fi
       say "robot trial $setting, episode $ep"
-      panovln serve-robot --server -c tables/realworld/sim-rehearsal --checkpoint "$ROBOT_CHECKPOINT" --port "$PORT" \
-        "${strat[@]}" "${bench_sets[@]}" "${robot_sets[@]}" &
-      pid=$!
-      trap 'kill "$pid" 2>/dev/null || true' EXIT
-      wait_for_port "$PORT" "$pid"
       panovln serve-robot --sim -c tables/realworld/sim-rehearsal --episode "$ep" --server-url "http://127.0.0.1:$PORT" \
         "$mode" --setting "$setting" --set "robot.sim_network_delay_s=$delay" "${bench_sets[@]}" "${robot_sets[@]}" \
         --out "$dir"
+    done
+    if [[ -n $pid ]]; then
       kill "$pid" 2>/dev/null || true
       wait "$pid" 2>/dev/null || true
       trap - EXIT
-    done
+    fi
     panovln metrics --realworld "$d/$setting"/*/TRIAL.jsonl --compare realworld-efficiency --row panovln \
       --format json --out "$d/$setting" > /dev/null
     panovln metrics --realworld "$d/$setting"/*/TRIAL.jsonl --compare realworld-efficiency --row panovln \

@@ -12,8 +12,9 @@
 # TRIALS.tsv has one trial per line, "SETTING<TAB>INSTRUCTION" (SETTING: Hallway, Office or Campus);
 # lines starting with # are skipped. The setting goes to the preset tables/realworld/go2 as --setting
 # (robot.setting Hallway, Office or Campus, whatever its case in TRIALS.tsv). Each trial writes
-# OUT/SETTING-K/TRIAL.jsonl (DESIGN §4.4); a trial whose log exists is skipped, so an interrupted
-# session continues with the next pair. At the end of each trial the operator answers success and
+# OUT/SETTING-K/TRIAL.jsonl (DESIGN §4.4); a finished trial (its log ends with the end event) is skipped,
+# so an interrupted session continues with the next pair; a trial cut off midway is moved to
+# OUT/interrupted/ (kept, never counted) and run again. At the end of each trial the operator answers success and
 # the final distance to the goal (SR / NE).
 # The server token is read from $PANOVLN_TOKEN on both sides (robot.token_env). The checkpoint is the
 # placeholder checkpoints/panovln-qwen3.5-4b (or pass --checkpoint DIR to 'server').
@@ -58,7 +59,8 @@ case $mode in
       esac
       count[$key]=$(( ${count[$key]:-0} + 1 ))
       dir="$OUT/$setting-$(printf '%02d' "${count[$key]}")"
-      if [[ -f "$dir/TRIAL.jsonl" ]]; then continue; fi
+      if trial_done "$dir"; then continue; fi
+      set_aside_trial "$dir" "$OUT/interrupted"
       panovln serve-robot --go2 -c tables/realworld/go2 --setting "$name" "${url[@]}" --instruction "$instruction" \
         --out "$dir" "$@"
     done 3< "$trials"
@@ -72,7 +74,8 @@ case $mode in
     read -r -a episodes <<< "${EPISODES:-145 146 147}"
     for ep in "${episodes[@]}"; do
       dir="$OUT/Simulated-$ep"
-      if [[ -f "$dir/TRIAL.jsonl" ]]; then continue; fi
+      if trial_done "$dir"; then continue; fi
+      set_aside_trial "$dir" "$OUT/interrupted"
       if [[ -n "${CHECKPOINT:-}" ]]; then
         server=(--checkpoint "$CHECKPOINT")
       else
