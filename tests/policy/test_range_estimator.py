@@ -73,6 +73,11 @@ def test_missing_or_wrong_file_and_wrong_encoder_are_clear_errors(tmp_path, rang
                                    f"policy.geometry.range_from_rgb={range_file}"]).config
     with pytest.raises(ConfigError, match="feeds the depth encoder"):
         build_geometry_encoder(cfg.policy.geometry)
+    none = load_config("base/cpu", ["policy.geometry.encoder=none", f"policy.geometry.range_from_rgb={range_file}"])
+    with pytest.raises(ConfigError, match="encoder is 'none'"):  # never silently ignored
+        build_geometry_encoder(none.config.policy.geometry)
+    with pytest.raises(ConfigError, match="encoder is 'none'"):
+        make_policy("panovln", none.config)
 
 
 def test_depth_encoder_on_rgb_equals_the_encoder_on_the_predicted_range(range_file):

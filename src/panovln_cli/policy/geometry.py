@@ -327,12 +327,12 @@ def depth_input(depth: np.ndarray, size) -> np.ndarray:
 
 def build_geometry_encoder(geom_cfg, device=None, dtype=None) -> GeometryEncoder | None:
     """The frozen encoder named by ``policy.geometry.encoder`` (``None`` for ``none``)."""
-    name = geom_cfg.encoder
-    if name == "none":
-        return None
     from .range_estimator import RangeEstimator, check_range_config
 
     check_range_config(geom_cfg)
+    name = geom_cfg.encoder
+    if name == "none":
+        return None
     w, h = geom_cfg.input_size
     if name == "depth":
         rgb = getattr(geom_cfg, "range_from_rgb", None)

@@ -41,7 +41,9 @@ def build_network(pcfg: PolicyConfig, source: str | None = None):
     """Backbone (+ geometry encoder and fusion unless ``geometry.encoder == none``)."""
     from .backbone import load_backbone
     from .network import PanoVLNModel, build_fusion
+    from .range_estimator import check_range_config
 
+    check_range_config(pcfg.geometry)  # before any weights load; also for encoder none
     backbone = load_backbone(pcfg, source)
     geom_cfg = pcfg.geometry
     geometry = fusion = None
