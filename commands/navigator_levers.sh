@@ -20,6 +20,8 @@
 #                serves them, and it rolls out its own recovery data; evaluated on the same val_dev. 60 houses
 #                at 20,000 updates: not better (results/levers/houses60.md); with STEPS=40000 it is the "more
 #                houses and a longer schedule" run
+#   wide         policy.tiny_size.text_hidden=128 (twice the language model's width, 64-dim heads kept: 2 heads);
+#                with HOUSES and STEPS it is the capacity run on more data (not measured yet)
 #
 # Environment: OUT (default runs/levers), PRESET (smoke/train-tiny-depth-pos), STEPS (updates, 20000),
 # SELECT_STEPS (checkpoints evaluated, "14000 17000 20000"), WORKERS (eval processes, 2), EPISODES (per
@@ -53,7 +55,8 @@ lever_sets() {  # lever_sets NAME: the --set flags of one lever
     curriculum) echo "--set train.curriculum_steps=8000 --set train.curriculum_start=0.25" ;;
     lr1e2) echo "--set train.language_lr=1e-2 --set train.projector_lr=1e-2" ;;
     houses) echo "--set bench.synthetic_dir=$HOUSES_DIR --set bench.houses_train=$HOUSES" ;;
-    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses)" >&2; return 2 ;;
+    wide) echo "--set policy.tiny_size.text_hidden=128" ;;
+    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses wide)" >&2; return 2 ;;
   esac
 }
 
