@@ -69,6 +69,15 @@ def test_missing_or_wrong_file_and_wrong_encoder_are_clear_errors(tmp_path, rang
     bad.write_bytes(b"not a safetensors file")
     with pytest.raises(DataError, match="not a range network"):
         RangeEstimator.load(str(bad))
+    from safetensors import safe_open
+    from safetensors.torch import save_file
+
+    with safe_open(str(range_file), "pt") as f:
+        meta = f.metadata()  # our config, someone else's tensors
+    other = tmp_path / "other.safetensors"
+    save_file({"weight": torch.zeros(2, 2)}, str(other), metadata=meta)
+    with pytest.raises(DataError, match="not a range network"):
+        RangeEstimator.load(str(other))
     cfg = load_config("base/cpu", ["policy.geometry.encoder=panovggt", "policy.geometry.tiny=true",
                                    f"policy.geometry.range_from_rgb={range_file}"]).config
     with pytest.raises(ConfigError, match="feeds the depth encoder"):

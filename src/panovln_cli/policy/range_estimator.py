@@ -95,7 +95,6 @@ def load_depth_model(path: str | Path, agg_cfg: Any = None):
     return model
 
 
-
 class RangeEstimator:
     """``predict(rgb)``: uint8 ``(B, H, W, 3)`` full panoramas → float32 range ``(B, h, w)`` in metres at the
     estimator's input size ``(w, h)``. A plain object, not an ``nn.Module``, so the depth encoder that
@@ -113,8 +112,9 @@ class RangeEstimator:
             raise DataError(f"range network not found: {path}", where="policy.geometry.range_from_rgb", fix=FIX)
         try:
             model = load_depth_model(path)
-        except DataError as e:
-            raise DataError(f"not a range network: {e.what}", where="policy.geometry.range_from_rgb",
+        except (DataError, RuntimeError, TypeError) as e:  # unreadable, no config, or other tensors
+            what = e.what if isinstance(e, DataError) else str(e).splitlines()[0]
+            raise DataError(f"not a range network ({path}): {what}", where="policy.geometry.range_from_rgb",
                             fix=FIX) from e
         return cls(model.to(device=device or "cpu", dtype=dtype), source=path)
 
