@@ -61,6 +61,39 @@ def predict_log_depth(model: Any, images: Any):
     return x.view(b, hp, wp, p, p).permute(0, 1, 3, 2, 4).reshape(b, hp * p, wp * p)
 
 
+def rgb_tensor(rgb: np.ndarray, like: Any = None):
+    """uint8 ``(B, H, W, 3)`` → ``(B, 3, H, W)`` in [0, 1], on the device and in the dtype of ``like`` (a tensor)."""
+    import torch
+
+    x = torch.from_numpy(np.ascontiguousarray(rgb)).permute(0, 3, 1, 2)
+    if like is not None:
+        return x.to(device=like.device, dtype=like.dtype).div_(255.0)
+    return x.float().div_(255.0)
+
+
+def predict_depth(model: Any, rgb: np.ndarray, batch_size: int = 32, progress: Any = None) -> np.ndarray:
+    """uint8 ``(N, h, w, 3)`` at the model's input size → predicted range ``(N, h, w)`` float32 metres in
+    [DEPTH_MIN_M, DEPTH_MAX_M] (eval mode, no gradients; ``progress(done, total, text)`` after each batch)."""
+    import torch
+
+    from .geometry import DEPTH_MAX_M
+
+    like = next(model.parameters())
+    was = model.training
+    model.eval()
+    out = []
+    try:
+        with torch.inference_mode():
+            for i in range(0, len(rgb), batch_size):
+                log_range = predict_log_depth(model, rgb_tensor(rgb[i:i + batch_size], like)).float()
+                out.append(log_range.exp().clamp(DEPTH_MIN_M, DEPTH_MAX_M).cpu().numpy())
+                if progress:
+                    progress(min(i + batch_size, len(rgb)), len(rgb), "eval: predicting range")
+    finally:
+        model.train(was)
+    return np.concatenate(out).astype(np.float32)
+
+
 def save_depth_model(model: Any, path: str | Path, agg_cfg: Any) -> Path:
     """One safetensors file: ``aggregator.*`` (loadable by ``load_panovggt``) + ``depth_head.*``."""
     from safetensors.torch import save
@@ -120,9 +153,6 @@ class RangeEstimator:
 
     def predict(self, rgb: np.ndarray) -> np.ndarray:
         import cv2
-        import torch
-
-        from .geometry import DEPTH_MAX_M
 
         arr = np.asarray(rgb)
         if arr.ndim == 3:
@@ -133,11 +163,7 @@ class RangeEstimator:
         w, h = self.input_size
         imgs = np.stack([a if a.shape[:2] == (h, w) else cv2.resize(a, (w, h), interpolation=cv2.INTER_AREA)
                          for a in arr])
-        p = next(self.model.parameters())
-        x = torch.from_numpy(imgs).permute(0, 3, 1, 2).to(device=p.device, dtype=p.dtype).div_(255.0)
-        with torch.inference_mode():
-            rng = predict_log_depth(self.model, x).float().exp().clamp(DEPTH_MIN_M, DEPTH_MAX_M)
-        return rng.cpu().numpy()
+        return predict_depth(self.model, imgs, batch_size=len(imgs))
 
 
 def check_range_config(geom_cfg: Any) -> None:

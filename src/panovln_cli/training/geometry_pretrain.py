@@ -46,7 +46,9 @@ from ..policy.range_estimator import (
     FORMAT,
     build_depth_model,
     load_depth_model,
+    predict_depth,
     predict_log_depth,
+    rgb_tensor,
     save_depth_model,
 )
 from .geometry_data import DepthPairs, benchmark_houses, cached_pairs, digest, render_pairs, split_pairs
@@ -87,12 +89,6 @@ def aggregator_config(cfg: Any):
     return base.with_image_size(h, w)
 
 
-def _images(rgb: np.ndarray):
-    import torch
-
-    return torch.from_numpy(np.ascontiguousarray(rgb)).permute(0, 3, 1, 2).float().div_(255.0)
-
-
 def log_depth(depth):
     """Training target: ``log`` of the range clamped to [DEPTH_MIN_M, DEPTH_MAX_M] (numpy or torch)."""
     from ..policy.geometry import DEPTH_MAX_M
@@ -107,27 +103,6 @@ def depth_loss(pred_log, target_log, si_weight: float = 0.5):
     l1 = d.abs().mean()
     si = (d.pow(2).mean(1) - d.mean(1).pow(2)).clamp(min=0).add(1e-8).sqrt().mean()
     return l1 + si_weight * si, {"l1": float(l1.detach()), "si": float(si.detach())}
-
-
-def predict_depth(model: Any, rgb: np.ndarray, batch_size: int = 32, progress: Progress | None = None) -> np.ndarray:
-    """uint8 ``(N, h, w, 3)`` → predicted range ``(N, h, w)`` float32 metres in [DEPTH_MIN_M, DEPTH_MAX_M]."""
-    import torch
-
-    from ..policy.geometry import DEPTH_MAX_M
-
-    was = model.training
-    model.eval()
-    out = []
-    try:
-        with torch.no_grad():
-            for i in range(0, len(rgb), batch_size):
-                out.append(predict_log_depth(model, _images(rgb[i:i + batch_size])).exp().clamp(
-                    DEPTH_MIN_M, DEPTH_MAX_M).numpy())
-                if progress:
-                    progress(min(i + batch_size, len(rgb)), len(rgb), "eval: predicting range")
-    finally:
-        model.train(was)
-    return np.concatenate(out).astype(np.float32)
 
 
 def depth_metrics(pred: np.ndarray, gt: np.ndarray) -> dict[str, float]:
@@ -176,7 +151,7 @@ def _batch(pairs: DepthPairs, gp: Any, step: int):
         depth = np.stack([np.roll(d[:, ::-1] if f else d, s, axis=1) for d, s, f in zip(depth, shift, flip)])
     import torch
 
-    return _images(rgb), log_depth(torch.from_numpy(np.ascontiguousarray(depth)))
+    return rgb_tensor(rgb), log_depth(torch.from_numpy(np.ascontiguousarray(depth)))
 
 
 def train_depth_model(model: Any, pairs: DepthPairs, gp: Any, out: Path, *, key: str = "", resume: bool = False,
