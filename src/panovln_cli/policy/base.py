@@ -193,6 +193,6 @@ def policy_render_height(policy: Any, sim_height: int) -> int:
     """ERP height to render a policy's observations at: ``sim_height`` (``sim.erp_height``), raised
     to the policy's ``render_size`` when it declares one, so its geometry encoder never sees an
     upsampled panorama (the VLM images are downsized from the same render)."""
-    from .inputs import render_height
+    from .geometry_inputs import render_height
 
     return render_height(sim_height, getattr(policy, "render_size", None))

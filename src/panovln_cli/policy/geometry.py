@@ -33,7 +33,7 @@ import torch
 from torch import nn
 
 from ..errors import ConfigError, DataError, MissingDependencyError
-from .inputs import DA2_MAX_PIXELS, DA2_MIN_PIXELS, geometry_input_size
+from .geometry_inputs import DA2_MAX_PIXELS, DA2_MIN_PIXELS, geometry_input_size
 from .panovggt import IMAGENET_MEAN, IMAGENET_STD, PANOVGGT_HUB_ID, Aggregator, PanoVGGTConfig, load_panovggt
 
 log = logging.getLogger(__name__)

@@ -200,8 +200,8 @@ class PanoVLNPolicy:
     def render_size(self) -> tuple[int, int] | None:
         """(W, H) the current panorama should be rendered at (``None``: the simulator's own size):
         with an RGB geometry encoder on, its input size (1036×518), from which the VLM's 960×480
-        current image is downsized (:func:`.inputs.current_render_size`)."""
-        from .inputs import current_render_size
+        current image is downsized (:func:`.geometry_inputs.current_render_size`)."""
+        from .geometry_inputs import current_render_size
 
         return current_render_size(self.cfg) if self.network.uses_geometry else None
 

@@ -292,7 +292,7 @@ def send_width_for(cfg: Any) -> int | None:
     """``robot.send_width``, raised to the width the policy wants its current panorama at (an RGB
     geometry encoder's input, PanoVGGT 1036x518): the encoder then gets the camera's pixels, not an
     upsampled 960-wide frame. ``None`` (send as captured) stays ``None``."""
-    from ..policy.inputs import current_render_size
+    from ..policy.geometry_inputs import current_render_size
 
     w = cfg.robot.send_width
     size = current_render_size(cfg.policy)

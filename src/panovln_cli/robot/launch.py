@@ -127,7 +127,7 @@ def run_sim_trial(cfg: Any, episode_id: str, out: str | Path, *, instruction: st
     _check_rerun(rerun)
     episode, scenes_dir = find_episode(cfg, episode_id)
     sim = build_simulator(cfg.sim, scenes_dir)
-    from ..policy.inputs import current_render_size, render_height
+    from ..policy.geometry_inputs import current_render_size, render_height
 
     # rendered at the size the policy wants (an RGB geometry encoder's input), as evaluation renders
     robot = SimRobot(sim, cfg, episode, erp_height=render_height(cfg.sim.erp_height, current_render_size(cfg.policy)))

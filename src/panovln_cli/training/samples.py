@@ -86,7 +86,7 @@ def frame_sizes(cfg: Any) -> tuple[tuple[int, int], tuple[int, int]]:
     """(current size, history size) the policy consumes, as (W, H)."""
     if cfg.policy.observation == "perspective":
         return tuple(cfg.policy.perspective_current_size), tuple(cfg.policy.perspective_history_size)
-    from ..policy.inputs import current_render_size
+    from ..policy.geometry_inputs import current_render_size
 
     # the current frame at the size the policy asks for (its geometry encoder's input, 1036x518,
     # when one is on): the encoder takes it as is, the VLM's 960x480 image is downsized from it
@@ -96,8 +96,8 @@ def frame_sizes(cfg: Any) -> tuple[tuple[int, int], tuple[int, int]]:
 
 def erp_render_height(cfg: Any) -> int:
     """ERP height training frames are rendered at: what evaluation renders for this policy
-    (``sim.erp_height``, raised to the geometry encoder's input height, ``policy.inputs.render_height``)."""
-    from ..policy.inputs import current_render_size, render_height
+    (``sim.erp_height``, raised to the geometry encoder's input height, ``policy.geometry_inputs.render_height``)."""
+    from ..policy.geometry_inputs import current_render_size, render_height
 
     return render_height(cfg.sim.erp_height, current_render_size(cfg.policy))
 
