@@ -22,6 +22,8 @@
 #                houses and a longer schedule" run
 #   wide         policy.tiny_size.text_hidden=128 (twice the language model's width, 64-dim heads kept: 2 heads);
 #                with HOUSES and STEPS it is the capacity run on more data (not measured yet)
+#   goalroom     policy.goal_room_head=true train.goal_room_weight=1.0 (auxiliary: "am I inside the instruction's
+#                goal room?", labelled on every state from the house sidecar; benchmarks/stop_rooms.py is why)
 #
 # Environment: OUT (default runs/levers), PRESET (smoke/train-tiny-depth-pos), STEPS (updates, 20000),
 # SELECT_STEPS (checkpoints evaluated, "14000 17000 20000"), WORKERS (eval processes, 2), EPISODES (per
@@ -56,7 +58,8 @@ lever_sets() {  # lever_sets NAME: the --set flags of one lever
     lr1e2) echo "--set train.language_lr=1e-2 --set train.projector_lr=1e-2" ;;
     houses) echo "--set bench.synthetic_dir=$HOUSES_DIR --set bench.houses_train=$HOUSES" ;;
     wide) echo "--set policy.tiny_size.text_hidden=128" ;;
-    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses wide)" >&2; return 2 ;;
+    goalroom) echo "--set policy.goal_room_head=true --set train.goal_room_weight=1.0" ;;
+    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses wide goalroom)" >&2; return 2 ;;
   esac
 }
 

@@ -66,3 +66,16 @@ def test_houses_lever_trains_on_its_own_benchmark_and_evaluates_on_the_shared_va
     assert json.loads((houses_dir / "manifest.json").read_text())["splits"]["train"]["houses"] == 2
     ev = (run / "eval-val_dev-1" / "config.resolved.yaml").read_text()
     assert f"synthetic_dir: {env['BENCH_DIR']}" in ev and "houses_train: 1" in ev  # the baseline's benchmark
+
+
+def test_goalroom_lever_labels_the_real_houses_and_saves_its_head(tmp_path):
+    env = _env(tmp_path, LEVERS="goalroom", STEPS="1", SELECT_STEPS="1", TRAIN_SETS=TINY_TRAIN_SETS)
+    env["BENCH_SETS"] += " --set bench.houses_val_dev=1"
+    res = _run(env)
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
+    run = Path(env["OUT"]) / "goalroom"
+    resolved = (run / "config.resolved.yaml").read_text()
+    assert "goal_room_head: true" in resolved and "goal_room_weight: 1.0" in resolved
+    assert (run / "final" / "goal_room_head.safetensors").is_file()
+    step = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines() if '"step"' in line]
+    assert any(r.get("event") == "step" and r["goal_room_bce"] > 0 for r in step)

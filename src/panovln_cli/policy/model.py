@@ -40,6 +40,7 @@ from .base import Plan, PolicyInput
 from .network_build import (  # noqa: F401  (the file names are part of this module's checkpoint API)
     FUSION_FILE,
     GEOMETRY_FILE,
+    GOAL_ROOM_FILE,
     POLICY_FILE,
     PROGRESS_FILE,
     build_network,
@@ -183,6 +184,8 @@ class PanoVLNPolicy:
             save_module(net.geometry, os.path.join(path, GEOMETRY_FILE))
         if net.progress_head is not None:
             save_module(net.progress_head, os.path.join(path, PROGRESS_FILE))
+        if net.goal_room_head is not None:
+            save_module(net.goal_room_head, os.path.join(path, GOAL_ROOM_FILE))
         policy = self.cfg.model_dump(mode="json")
         policy["checkpoint"] = None
         atomic_write_json(os.path.join(path, POLICY_FILE), {

@@ -26,13 +26,14 @@ log = logging.getLogger(__name__)
 
 class PanoVLNModel(nn.Module):
     def __init__(self, backbone: Backbone, geometry: nn.Module | None = None, fusion: nn.Module | None = None,
-                 progress_head: nn.Module | None = None):
+                 progress_head: nn.Module | None = None, goal_room_head: nn.Module | None = None):
         super().__init__()
         self.backbone = backbone
         self.vlm = backbone.model  # registered: parameters, .to(), state_dict
         self.geometry = geometry
         self.fusion = fusion
         self.progress_head = progress_head  # training-only auxiliary (policy.progress_head)
+        self.goal_room_head = goal_room_head  # training-only auxiliary (policy.goal_room_head)
         if geometry is not None:
             geometry.requires_grad_(False)
             geometry.eval()
@@ -125,6 +126,8 @@ class PanoVLNModel(nn.Module):
             grids = self.geometry_grids(batch["geometry_input"])
         feats = self.fuse_current(feats, batch["current_image_index"], grids, batch["current_layout"])
         progress = self.progress_head is not None and "progress" in batch
+        goal_room = self.goal_room_head is not None and "goal_room" in batch
+        aux = progress or goal_room
         out = self.vlm(
             input_ids=batch["input_ids"].to(dev),
             attention_mask=None if batch["attention_mask"] is None else batch["attention_mask"].to(dev),
@@ -132,12 +135,15 @@ class PanoVLNModel(nn.Module):
             mm_encoder_outputs=self.backbone.encoder_outputs(feats),
             **({"labels": batch["labels"].to(dev)} if logits_to_keep is None
                else {"logits_to_keep": logits_to_keep.to(dev)}),
-            **({"output_hidden_states": True} if progress else {}),
+            **({"output_hidden_states": True} if aux else {}),
         )
-        if progress:  # the hidden state that predicts the first action word, one per sample
+        if aux:  # the hidden state that predicts the first action word, one per sample
             col = first_action_columns(batch["labels"], batch["action_positions"]).to(dev)
             h = out.hidden_states[-1][torch.arange(col.shape[0], device=dev), col]
-            out.progress_pred = self.progress_head(h).squeeze(-1)
+            if progress:
+                out.progress_pred = self.progress_head(h).squeeze(-1)
+            if goal_room:
+                out.goal_room_logit = self.goal_room_head(h).squeeze(-1)
             out.hidden_states = None
         return out
 

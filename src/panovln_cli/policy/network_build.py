@@ -12,6 +12,7 @@ from ..errors import DataError
 POLICY_FILE = "panovln_policy.json"
 FUSION_FILE = "fusion.safetensors"
 PROGRESS_FILE = "progress_head.safetensors"  # policy.progress_head (training-only auxiliary)
+GOAL_ROOM_FILE = "goal_room_head.safetensors"  # policy.goal_room_head (training-only auxiliary)
 GEOMETRY_FILE = "geometry.safetensors"
 
 
@@ -65,15 +66,22 @@ def build_network(pcfg: PolicyConfig, source: str | None = None):
             load_module(fusion, ffile, backbone.device)
         elif source and os.path.isfile(os.path.join(source, POLICY_FILE)):
             raise DataError(f"checkpoint '{source}' has geometry fusion on but no {FUSION_FILE}", where=source)
-    progress = None
-    if pcfg.progress_head:
-        from torch import nn
-
-        progress = _seeded(pcfg.seed + 3, lambda: nn.Linear(backbone.hidden_size, 1).to(
-            device=backbone.device, dtype=backbone.dtype))
-        pfile = os.path.join(source, PROGRESS_FILE) if source else None
-        if pfile and os.path.isfile(pfile):
-            load_module(progress, pfile, backbone.device)
-    net = PanoVLNModel(backbone, geometry, fusion, progress)
+    progress = _aux_head(pcfg.progress_head, pcfg.seed + 3, backbone, source, PROGRESS_FILE)
+    goal_room = _aux_head(pcfg.goal_room_head, pcfg.seed + 4, backbone, source, GOAL_ROOM_FILE)
+    net = PanoVLNModel(backbone, geometry, fusion, progress, goal_room)
     net.eval()
     return net
+
+
+def _aux_head(on: bool, seed: int, backbone: Any, source: str | None, filename: str) -> Any:
+    """A training-only linear head on the hidden state (progress, goal room), its weights from
+    ``source/filename`` when the checkpoint has them; None when ``on`` is false."""
+    if not on:
+        return None
+    from torch import nn
+
+    head = _seeded(seed, lambda: nn.Linear(backbone.hidden_size, 1).to(device=backbone.device, dtype=backbone.dtype))
+    path = os.path.join(source, filename) if source else None
+    if path and os.path.isfile(path):
+        load_module(head, path, backbone.device)
+    return head

@@ -96,12 +96,14 @@ def load_policy_weights(cfg: Any) -> Callable[[Any, Path], None]:
 
 
 def policy_loss(model: Any, batch: dict[str, Any], position_weights=None,
-                progress_weight: float = 0.0) -> tuple[Any, dict[str, float]]:
+                progress_weight: float = 0.0, goal_room_weight: float = 0.0) -> tuple[Any, dict[str, float]]:
     """Eq. 1 on the network's teacher-forcing logits; stats: per-position, first-action and
     full-sequence accuracy (the first action is the one that must come from the inputs).
 
     ``progress_weight`` > 0 adds the auxiliary route-progress loss of a network with a progress head
-    (``policy.progress_head``): MSE between sigmoid(head) and the items' ``progress``."""
+    (``policy.progress_head``): MSE between sigmoid(head) and the items' ``progress``;
+    ``goal_room_weight`` > 0 the goal-room loss of a network with a goal-room head
+    (``policy.goal_room_head``): BCE against the items' ``goal_room`` (``training.goal_room``)."""
     keep = scored_columns(batch["labels"])
     out = model(causal_only(batch), logits_to_keep=keep)
     logits = out.logits if hasattr(out, "logits") else out
@@ -123,6 +125,19 @@ def policy_loss(model: Any, batch: dict[str, Any], position_weights=None,
         aux = progress_loss(pred, batch["progress"].to(pred.device))
         loss = loss + progress_weight * aux
         stats["progress_mse"] = float(aux.detach())
+    if goal_room_weight > 0:
+        from .goal_room import goal_room_loss
+
+        logit = getattr(out, "goal_room_logit", None)
+        if logit is None:
+            raise RuntimeError("train.goal_room_weight > 0 needs a network with a goal-room head "
+                               "(policy.goal_room_head=true) and batches with 'goal_room'")
+        target = batch["goal_room"].to(logit.device)
+        aux = goal_room_loss(logit, target)
+        loss = loss + goal_room_weight * aux
+        keep = ~target.isnan()
+        stats["goal_room_bce"] = float(aux.detach())
+        stats["goal_room_acc"] = float(((logit[keep] > 0).float() == target[keep]).float().mean()) if bool(keep.any()) else float("nan")
     return loss, stats
 
 
@@ -165,15 +180,26 @@ def make_policy_loss(cfg: Any) -> Callable[[Any, dict[str, Any]], tuple[Any, dic
 
     gamma = float(cfg.train.position_decay)
     pw = float(cfg.train.progress_weight)
-    if pw > 0 and not cfg.policy.progress_head:
-        from ..errors import ConfigError
-
-        raise ConfigError("train.progress_weight > 0 but the network has no progress head",
-                          where="train.progress_weight", fix="add --set policy.progress_head=true (or set the weight to 0)")
-    if gamma == 1.0 and pw == 0:
+    gw = float(cfg.train.goal_room_weight)
+    check_aux_heads(cfg)
+    if gamma == 1.0 and pw == 0 and gw == 0:
         return policy_loss
     weights = None if gamma == 1.0 else decay_weights(int(cfg.policy.horizon), gamma)
-    return lambda model, batch: policy_loss(model, batch, position_weights=weights, progress_weight=pw)
+    return lambda model, batch: policy_loss(model, batch, position_weights=weights, progress_weight=pw,
+                                            goal_room_weight=gw)
+
+
+def check_aux_heads(cfg: Any) -> None:
+    """An auxiliary loss weight needs its head (before any work)."""
+    from ..errors import ConfigError
+
+    if cfg.train.progress_weight > 0 and not cfg.policy.progress_head:
+        raise ConfigError("train.progress_weight > 0 but the network has no progress head",
+                          where="train.progress_weight", fix="add --set policy.progress_head=true (or set the weight to 0)")
+    if cfg.train.goal_room_weight > 0 and not cfg.policy.goal_room_head:
+        raise ConfigError("train.goal_room_weight > 0 but the network has no goal-room head",
+                          where="train.goal_room_weight",
+                          fix="add --set policy.goal_room_head=true (or set the weight to 0)")
 
 
 def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None = None,
@@ -208,8 +234,15 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
     log.info("rendered %d new frames into %s", n, cache_dir)
     barrier(dist)
     lengths = {k: len(e.gt_actions) for k, e in by_key.items() if e.gt_actions}
+    goal_room = None
+    if cfg.train.goal_room_weight > 0:
+        from .goal_room import goal_room_labels
+
+        goal_room = goal_room_labels(episodes, samples, cfg.sim)
+        pos = sum(goal_room.values())
+        log.info("goal-room labels: %d of %d states inside the goal room", int(pos), len(goal_room))
     return episodes, samples, TrainDataset(samples, cache, cfg, lengths if cfg.policy.progress_head else None,
-                                           route_lengths=lengths)
+                                           route_lengths=lengths, goal_room=goal_room)
 
 
 def sample_summary(samples: list[Any], cfg: Any) -> dict[str, Any]:

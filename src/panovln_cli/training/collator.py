@@ -17,6 +17,8 @@ from typing import Any
 
 from .loss import IGNORE_INDEX
 
+AUX_LABELS = ("progress", "goal_room")  # per-item labels of the auxiliary losses (float, NaN where absent)
+
 
 @dataclass
 class _ConfigView:
@@ -72,8 +74,9 @@ class Collator:
         batch = collate_training([self.example(it) for it in items], self.pad_id)
         batch["action_positions"] = action_positions(batch["labels"], [it["target"] for it in items], self.vocab)
         batch["horizon"] = int(self.cfg.horizon)
-        if any("progress" in it for it in items):  # NaN where an item has no progress label
-            import torch
+        for key in AUX_LABELS:  # NaN where an item has no such label
+            if any(key in it for it in items):
+                import torch
 
-            batch["progress"] = torch.tensor([float(it.get("progress", float("nan"))) for it in items])
+                batch[key] = torch.tensor([float(it.get(key, float("nan"))) for it in items])
         return batch

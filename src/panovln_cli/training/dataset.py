@@ -19,15 +19,19 @@ PROGRESS_SOURCES = ("expert", "recovery")  # trajectories that end at the goal; 
 class TrainDataset:
     def __init__(self, samples: list[TrainSample], cache: FrameCache, cfg: Any,
                  lengths: dict[tuple[str, str], int] | None = None,
-                 route_lengths: dict[tuple[str, str], int] | None = None):
+                 route_lengths: dict[tuple[str, str], int] | None = None,
+                 goal_room: dict[tuple[str, str, int], float] | None = None):
         """``lengths``: (scene_id, episode_id) -> number of actions of the trajectory; items then carry
         ``progress`` = step / (length − 1) (1.0 at the final stop) for expert and recovery states.
-        ``route_lengths``: the same map for the curriculum's difficulty only (default ``lengths``)."""
+        ``route_lengths``: the same map for the curriculum's difficulty only (default ``lengths``).
+        ``goal_room``: (scene_id, episode_id, step) -> 1.0 / 0.0 (``training.goal_room``); items then
+        carry ``goal_room``."""
         self.samples = list(samples)
         self.cache = cache
         self.cfg = cfg
         self.lengths = lengths or {}
         self.route_lengths = route_lengths if route_lengths is not None else self.lengths
+        self.goal_room = goal_room or {}
 
     def __len__(self) -> int:
         return len(self.samples)
@@ -44,6 +48,9 @@ class TrainDataset:
         n = self.lengths.get((s.scene_id, str(s.episode_id)))
         if n and s.source in PROGRESS_SOURCES:
             item["progress"] = min(1.0, s.step / max(1, n - 1))
+        g = self.goal_room.get((s.scene_id, str(s.episode_id), int(s.step)))
+        if g is not None:
+            item["goal_room"] = g
         return item
 
 

@@ -112,4 +112,8 @@ class PolicyConfig(Section):
     progress_head: bool = Field(False, description="an auxiliary linear head on the hidden state that predicts "
                                 "the first action, trained to estimate route progress (train.progress_weight); a "
                                 "training signal only (actions are unchanged), off in the paper presets")
+    goal_room_head: bool = Field(False, description="an auxiliary linear head on the hidden state that predicts "
+                                 "the first action, trained to tell whether the agent stands in the instruction's "
+                                 "goal room (train.goal_room_weight); a training signal only (actions are "
+                                 "unchanged), off in the paper presets")
     seed: int = 42

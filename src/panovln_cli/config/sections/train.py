@@ -62,6 +62,10 @@ class TrainConfig(Section):
     progress_weight: float = Field(0.0, ge=0, description="weight of the auxiliary route-progress loss (MSE "
                                    "between the progress head's sigmoid and step / trajectory length) beside Eq. 1; "
                                    "needs policy.progress_head=true; 0 = off (the paper)")
+    goal_room_weight: float = Field(0.0, ge=0, description="weight of the auxiliary goal-room loss (binary cross "
+                                    "entropy of the goal-room head against 'this state lies inside the room that "
+                                    "holds the episode's goal', from the house sidecar) beside Eq. 1; needs "
+                                    "policy.goal_room_head=true and synthetic houses; 0 = off (the paper)")
     curriculum_steps: int = Field(0, ge=0, description="curriculum by route length (training/curriculum.py): "
                                   "the first N optimizer steps draw their batches from the shortest routes, "
                                   "competence sqrt-growing from curriculum_start to all samples; 0 = off (the paper)")
