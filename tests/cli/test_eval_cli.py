@@ -40,6 +40,16 @@ def test_default_policy_is_the_shipped_checkpoint_else_the_oracle(monkeypatch, t
     more, notice = default_policy_overrides(None, (), [])
     assert more[0] == "policy.name=panovln" and Path(more[1].split("=", 1)[1]).resolve() == shipped.resolve()
     assert "tiny-synthetic" in notice
+    verifier = Path(ps.__file__).resolve().parents[3] / ps.SHIPPED_VERIFIER
+    assert more[2].startswith("policy.stop_verifier=") and Path(more[2].split("=", 1)[1]).resolve() == verifier.resolve()
+    assert more[3] == "policy.stop_verifier_threshold=0.9" and "stop verifier" in notice
+    mine, _ = default_policy_overrides(None, ("policy.stop_verifier_threshold=0.5",), [])
+    assert mine[2] == more[2] and len(mine) == 3  # the user's threshold stands
+    off, notice = default_policy_overrides(None, ("policy.stop_verifier=null",), [])
+    assert len(off) == 2  # the user's choice stands
+    monkeypatch.setattr(ps, "DEFAULT_VERIFIERS", ())
+    more, notice = default_policy_overrides(None, (), [])
+    assert len(more) == 2 and "stop verifier" not in notice
     monkeypatch.setattr(ps, "DEFAULT_CHECKPOINTS", (str(tmp_path / "missing"), str(tmp_path)))  # no policy file
     more, notice = default_policy_overrides(None, (), [])
     assert more == ["policy.name=oracle"] and "oracle" in notice

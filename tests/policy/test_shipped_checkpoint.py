@@ -86,3 +86,23 @@ def test_default_checkpoint_plans_from_rgb_and_depth(depth_policy):
         assert len(plan.actions) == 18 and set(plan.actions) <= set(ACTIONS)
         assert plan.q.shape == (18, 4) and np.allclose(plan.q.sum(axis=1), 1.0)
     assert not np.allclose(a.q, b.q)  # the depth reaches the plan
+
+
+def test_shipped_stop_verifier_has_a_goal_room_head_and_vetoes_through_the_navigator():
+    from panovln_cli.config import load_config
+    from panovln_cli.policy.model import PanoVLNPolicy
+    from panovln_cli.policy.shipped import SHIPPED_VERIFIER, SHIPPED_VERIFIER_THRESHOLD
+
+    ver_dir = ROOT / SHIPPED_VERIFIER
+    ver = _load(ver_dir)
+    assert ver.network.goal_room_head is not None and ver.cfg.geometry.encoder == "depth"
+    assert sum(f.stat().st_size for f in ver_dir.iterdir() if f.is_file()) < 8 * 2**20
+    runtime = load_config("base/cpu", [f"policy.stop_verifier={ver_dir}",
+                                       f"policy.stop_verifier_threshold={SHIPPED_VERIFIER_THRESHOLD}"]).config.policy
+    nav = PanoVLNPolicy.from_pretrained(str(DEPTH), runtime=runtime)
+    assert nav.verifier is not None and nav.cfg.stop_verifier_threshold == 0.9
+    rng = np.random.default_rng(0)
+    plan = nav.plan(_input(rng, depth=np.full((128, 256), 2.0, dtype=np.float32)))
+    assert 0.0 <= plan.info["goal_room_p"] <= 1.0 and len(plan.actions) == 18
+    if plan.info["goal_room_p"] < 0.9:
+        assert "stop" not in plan.actions

@@ -49,12 +49,21 @@ def default_policy_overrides(config, overrides, extra) -> tuple[list[str], str |
     if config is not None or any(o.startswith(("policy.name=", "policy.checkpoint="))
                                  for o in [*overrides, *extra]):
         return [], None
-    from ..policy.shipped import shipped_checkpoint
+    from ..policy.shipped import SHIPPED_VERIFIER_THRESHOLD, shipped_checkpoint, shipped_verifier
 
     ck = shipped_checkpoint()
     if ck is not None:
-        return ["policy.name=panovln", f"policy.checkpoint={ck}"], (
-            f"no --policy or --checkpoint given: evaluating the shipped tiny CPU policy {ck} (trained on "
+        more = ["policy.name=panovln", f"policy.checkpoint={ck}"]
+        ver = shipped_verifier()
+        with_ver = ""
+        given = [*overrides, *extra]
+        if ver is not None and not any(o.startswith("policy.stop_verifier=") for o in given):  # null: off
+            more.append(f"policy.stop_verifier={ver}")
+            if not any(o.startswith("policy.stop_verifier_threshold=") for o in given):
+                more.append(f"policy.stop_verifier_threshold={SHIPPED_VERIFIER_THRESHOLD}")
+            with_ver = f" with the stop verifier {ver} (--set policy.stop_verifier=null: without)"
+        return more, (
+            f"no --policy or --checkpoint given: evaluating the shipped tiny CPU policy {ck}{with_ver} (trained on "
             "synthetic houses, see its README.md; --policy oracle|random|forward for the reference policies)")
     return ["policy.name=oracle"], ("no --policy or --checkpoint given: evaluating the 'oracle' reference policy "
                                     "(use --checkpoint DIR for a PanoVLN model, e.g. the tiny CPU one in "

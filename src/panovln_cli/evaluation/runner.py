@@ -262,9 +262,12 @@ class EpisodeRunner:
             if a == STOP:
                 es.stopped = True
                 break
-        es.plans.append({"step": len(es.actions) - executed, "actions": list(plan.actions),
-                         "uncertainty": [float(x) for x in u], "selected": chosen, "executed": executed,
-                         "latency_s": float(latency)})
+        rec = {"step": len(es.actions) - executed, "actions": list(plan.actions),
+               "uncertainty": [float(x) for x in u], "selected": chosen, "executed": executed,
+               "latency_s": float(latency)}
+        if "goal_room_p" in plan.info:  # policy.stop_verifier's estimate at this call
+            rec["goal_room_p"] = float(plan.info["goal_room_p"])
+        es.plans.append(rec)
         es.call += 1
 
     def finish(self, es: EpisodeState) -> dict:

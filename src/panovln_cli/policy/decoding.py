@@ -81,13 +81,20 @@ def _log_softmax(logits) -> Any:
     return torch.log_softmax(logits.float(), dim=-1)
 
 
-def gate_stop(scores, choice, min_stop_q: float):
+def gate_stop(scores, choice, min_stop_q):
     """``choice`` (argmax of the (B, 4) word scores) with each ``stop`` whose q (Eq. 2, softmax over the
-    four words) is below ``min_stop_q`` replaced by the best other word (``policy.stop_min_confidence``)."""
+    four words) is below ``min_stop_q`` replaced by the best other word (``policy.stop_min_confidence``).
+    ``min_stop_q``: one float for the batch or one per row (above 1: no stop at all for that row, what
+    ``policy.stop_verifier`` sets where the agent is not in the goal room)."""
     import torch
 
-    if min_stop_q <= 0:
-        return choice
+    if isinstance(min_stop_q, (int, float)):
+        if min_stop_q <= 0:
+            return choice
+    else:
+        min_stop_q = torch.as_tensor(min_stop_q, dtype=torch.float64, device=scores.device)
+        if not bool((min_stop_q > 0).any()):
+            return choice
     stop = ACTIONS.index("stop")
     q_stop = torch.softmax(scores.double(), dim=1)[:, stop]
     others = scores.clone()
@@ -163,7 +170,7 @@ def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, 
 
 def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: ActionVocabulary, horizon: int,
                         pad_token_id: int = 0, prefixes: Sequence[Any] | None = None,
-                        min_stop_q: float = 0.0) -> list[DecodeResult]:
+                        min_stop_q: float | Sequence[float] = 0.0) -> list[DecodeResult]:
     """:func:`greedy_decode` of several prompts at once: one left-padded prefill and one forward per
     position for the whole batch (single-token action words; each sample gets the result it would get
     alone, within float tolerance). Multi-token words are decoded one sample at a time.
@@ -172,11 +179,16 @@ def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: A
     the rest is prefilled; used when every prompt has one (and the words are single tokens).
 
     ``min_stop_q`` > 0: a ``stop`` whose q is below it is replaced by the best other word (:func:`gate_stop`;
-    0 = plain greedy, the paper)."""
+    0 = plain greedy, the paper); one value for all prompts or one per prompt."""
     if not prefills:
         return []
+    if not isinstance(min_stop_q, (int, float)):
+        min_stop_q = [float(v) for v in min_stop_q]
+        if len(min_stop_q) != len(prefills):
+            raise ValueError(f"min_stop_q has {len(min_stop_q)} values for {len(prefills)} prompts")
+    per = min_stop_q if isinstance(min_stop_q, list) else [min_stop_q] * len(prefills)
     if not vocab.single_token or (len(prefills) > 1 and not hasattr(getattr(model, "model", None), "rope_deltas")):
-        return [_greedy_decode_one(model, p, vocab, horizon, min_stop_q) for p in prefills]
+        return [_greedy_decode_one(model, p, vocab, horizon, q) for p, q in zip(prefills, per)]
     if prefixes is not None and (len(prefixes) != len(prefills) or any(p is None for p in prefixes)):
         prefixes = None
     return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id, prefixes, min_stop_q)
@@ -236,7 +248,7 @@ def _concat_encoder_outputs(outputs: Sequence[dict[str, Any]]) -> dict[str, Any]
 
 def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], vocab: ActionVocabulary,
                                 horizon: int, pad_token_id: int, prefixes: Sequence[Any] | None = None,
-                                min_stop_q: float = 0.0) -> list[DecodeResult]:
+                                min_stop_q: float | list[float] = 0.0) -> list[DecodeResult]:
     """All four words are one token: each position is one batched forward; scores, argmax and the next
     tokens stay tensors (no per-step Python over the batch)."""
     import torch

@@ -106,6 +106,9 @@ def checkpoint_policy_config(path: str, runtime: PolicyConfig | None = None) -> 
         data.update({k: getattr(runtime, k) for k in RUNTIME_FIELDS})
         if runtime.stop_min_confidence is not None:  # set at run time: overrides the checkpoint's
             data["stop_min_confidence"] = runtime.stop_min_confidence
+        if runtime.stop_verifier:  # a second network that vetoes stops: run time too
+            data["stop_verifier"] = runtime.stop_verifier
+            data["stop_verifier_threshold"] = runtime.stop_verifier_threshold
         if runtime.geometry.range_from_rgb:  # where the depth encoder's range comes from: run time too
             data["geometry"] = {**dict(data.get("geometry") or {}), "range_from_rgb": runtime.geometry.range_from_rgb}
     try:
@@ -131,6 +134,11 @@ class PanoVLNPolicy:
         self.prefixes = make_prefix_cache(network, cfg, self.vocab)
         self.calls = 0
         self._rope_memo: OrderedDict = OrderedDict()  # prompt layout -> M-RoPE position ids
+        self.verifier: PanoVLNPolicy | None = None  # policy.stop_verifier
+        if cfg.stop_verifier:
+            from .stop_verifier import load_stop_verifier
+
+            self.verifier = load_stop_verifier(cfg, self)
         if cfg.observation == "perspective" and network.uses_geometry:
             log.info("perspective mode: geometry fusion is off (it aligns ERP features)")
 
@@ -216,6 +224,8 @@ class PanoVLNPolicy:
         if self.prefixes is not None:
             self.prefixes.reset(episode_key(episode))
         self.calls = 0
+        if self.verifier is not None:
+            self.verifier.reset(episode, sim)
 
     @property
     def cpu_threads(self) -> int | None:
@@ -307,6 +317,57 @@ class PanoVLNPolicy:
             self._rope_memo.move_to_end(key)
         return hit
 
+    def _fuse_geometry(self, samples: list[dict[str, Any]]) -> None:
+        """The frozen geometry encoder on every sample's full panorama at once; fusion per sample."""
+        import numpy as np
+
+        net = self.network
+        geo = [k for k, s in enumerate(samples) if net.uses_geometry and s["call"].geometry_input is not None]
+        if geo:
+            grids = net.geometry_grids(np.stack([samples[k]["call"].geometry_input for k in geo]))
+            for g, k in zip(grids, geo):
+                c, f = samples[k]["call"], samples[k]["feats"]
+                f[-1] = net.fuse(f[-1], g, c.current_rows, c.current_cols, c.lat_top, c.lat_bottom)
+
+    def _prefills(self, samples: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        """Each sample's prefill: the forward kwargs of its whole prompt (features already encoded)."""
+        net = self.network
+        dev = net.device
+        prefills = []
+        for s in samples:
+            c = s["call"]
+            p = {"input_ids": c.input_ids.to(dev), "attention_mask": c.attention_mask.to(dev),
+                 "mm_token_type_ids": c.mm_token_type_ids.to(dev), "image_grid_thw": c.image_grid_thw.to(dev),
+                 "mm_encoder_outputs": net.backbone.encoder_outputs(s["feats"])}
+            pos = self._rope_positions(c)
+            if pos is not None:
+                p["position_ids"] = pos.to(dev, copy=True)
+            prefills.append(p)
+        return prefills
+
+    def goal_room_probabilities(self, inputs: Sequence[PolicyInput]) -> list[float]:
+        """P(the agent stands in the instruction's goal room) per input, from the goal-room head
+        (``policy.goal_room_head``) on the hidden state that predicts the first action word: the last
+        prompt position, as in training. The inputs' episodes keep their history caches here too."""
+        import torch
+
+        head = self.network.goal_room_head
+        if head is None:
+            raise ConfigError(f"policy {self.source} has no goal-room head", where="policy.stop_verifier",
+                              fix="train the verifier with --set policy.goal_room_head=true "
+                                  "--set train.goal_room_weight=W")
+        samples = [self._prepare(inp) for inp in inputs]
+        self._encode(samples)
+        out = []
+        with torch.inference_mode(), torch_threads(self.cpu_threads):
+            self._fuse_geometry(samples)
+            for p in self._prefills(samples):
+                res = self.network.vlm(**p, output_hidden_states=True, logits_to_keep=1)
+                h = res.hidden_states[-1][0, -1]
+                out.append(float(torch.sigmoid(head(h).float()).squeeze()))
+        self.calls += len(inputs)
+        return out
+
     def _plan_batch(self, inputs: list[PolicyInput]) -> list[Plan]:
         import numpy as np
         import torch
@@ -315,29 +376,21 @@ class PanoVLNPolicy:
 
         t_start = time.perf_counter()
         net = self.network
+        stop_q: float | list[float] = float(self.cfg.stop_min_confidence or 0.0)
+        verified = None
+        if self.verifier is not None:  # policy.stop_verifier: no stop where the agent is not in the goal room
+            from .stop_verifier import verified_min_stop_q
+
+            verified = self.verifier.goal_room_probabilities(inputs)
+            stop_q = verified_min_stop_q(stop_q, verified, float(self.cfg.stop_verifier_threshold))
         samples = [self._prepare(inp) for inp in inputs]
         t1 = time.perf_counter()
         self._encode(samples)
         t2 = time.perf_counter()
         with torch.inference_mode():
-            geo = [k for k, s in enumerate(samples) if net.uses_geometry and s["call"].geometry_input is not None]
-            if geo:  # the frozen encoder on every sample's full panorama at once; fusion per sample
-                grids = net.geometry_grids(np.stack([samples[k]["call"].geometry_input for k in geo]))
-                for g, k in zip(grids, geo):
-                    c, f = samples[k]["call"], samples[k]["feats"]
-                    f[-1] = net.fuse(f[-1], g, c.current_rows, c.current_cols, c.lat_top, c.lat_bottom)
+            self._fuse_geometry(samples)
             t3 = time.perf_counter()
-            dev = net.device
-            prefills = []
-            for s in samples:
-                c = s["call"]
-                p = {"input_ids": c.input_ids.to(dev), "attention_mask": c.attention_mask.to(dev),
-                     "mm_token_type_ids": c.mm_token_type_ids.to(dev), "image_grid_thw": c.image_grid_thw.to(dev),
-                     "mm_encoder_outputs": net.backbone.encoder_outputs(s["feats"])}
-                pos = self._rope_positions(c)
-                if pos is not None:
-                    p["position_ids"] = pos.to(dev, copy=True)
-                prefills.append(p)
+            prefills = self._prefills(samples)
             pad = getattr(net.backbone.tokenizer, "pad_token_id", None)
             if pad is None or int(pad) == net.backbone.image_token_id:  # a pad must never read as an image
                 pad = 0
@@ -349,7 +402,7 @@ class PanoVLNPolicy:
                             for s, p in zip(samples, prefills)]
             results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
                                           pad_token_id=int(pad), prefixes=prefixes,
-                                          min_stop_q=float(self.cfg.stop_min_confidence or 0.0))
+                                          min_stop_q=stop_q)
         self.calls += len(inputs)
         end = time.perf_counter()
         plans = []
@@ -363,6 +416,8 @@ class PanoVLNPolicy:
                 "cache": s["cache"], "forwards": res.forwards, "scores": res.scores.tolist(),
                 "model": self.source, "batch": len(inputs),
             })
+            if verified is not None:
+                info["goal_room_p"] = verified[len(plans)]
             # latency: what this call waited for, from the batch's start (= the call's time when alone)
             plans.append(Plan(res.actions, res.q, latency_s=end - t_start, info=info))
         return plans

@@ -129,7 +129,7 @@ def policy_loss(model: Any, batch: dict[str, Any], position_weights=None,
         from .goal_room import goal_room_loss
 
         logit = getattr(out, "goal_room_logit", None)
-        if logit is None:
+        if logit is None or "goal_room" not in batch:
             raise RuntimeError("train.goal_room_weight > 0 needs a network with a goal-room head "
                                "(policy.goal_room_head=true) and batches with 'goal_room'")
         target = batch["goal_room"].to(logit.device)

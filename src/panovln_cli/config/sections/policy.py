@@ -108,6 +108,14 @@ class PolicyConfig(Section):
                                               "(Eq. 2) is at least this, else the best other action (a stop "
                                               "calibration lever, not in the paper); None: the checkpoint's "
                                               "setting (plain greedy when it has none), 0: plain greedy")
+    stop_verifier: str | None = Field(None, description="a checkpoint trained with a goal-room head "
+                                      "(policy.goal_room_head) that vetoes stops: at each call it estimates "
+                                      "whether the agent stands in the instruction's goal room, and where that "
+                                      "probability is below stop_verifier_threshold the plan may not stop (the "
+                                      "best other action is decoded instead); a run-time setting that overrides "
+                                      "the checkpoint's, off in the paper presets (None)")
+    stop_verifier_threshold: float = Field(0.5, gt=0, lt=1, description="the goal-room probability below "
+                                           "which policy.stop_verifier forbids stopping")
     geometry: GeometryConfig = GeometryConfig()
     progress_head: bool = Field(False, description="an auxiliary linear head on the hidden state that predicts "
                                 "the first action, trained to estimate route progress (train.progress_weight); a "

@@ -1,0 +1,46 @@
+"""A stop verifier (``policy.stop_verifier``): a second policy checkpoint with a goal-room head
+(``policy.goal_room_head``, trained with ``train.goal_room_weight``) that vetoes the navigator's stops.
+
+At every call the verifier sees the same input as the navigator and estimates P(the agent stands in the
+instruction's goal room). Where it is below ``policy.stop_verifier_threshold`` the navigator's decoding
+may not choose ``stop`` at any position of that plan (:func:`.decoding.gate_stop` with a threshold above
+1); elsewhere decoding is unchanged. The stopping diagnostic (``benchmarks/stop_rooms.py``) is why: the
+shipped navigator's wrong stops lie in a room of another type than the goal's in 90% of val_dev episodes,
+while a goal-room head reaches 92% balanced accuracy on val_dev states (``benchmarks/probe_goal_room.py``).
+An evaluation-time lever, off in the paper presets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from ..errors import ConfigError
+
+NO_STOP = 2.0  # a min-stop-q above any q: no stop at all
+
+
+def load_stop_verifier(cfg: Any, navigator: Any) -> Any:
+    """The verifier policy of ``cfg.stop_verifier`` with the navigator's run-time settings (device,
+    threads, range network), checked: it has a goal-room head and needs no input the navigator lacks."""
+    from .model import PanoVLNPolicy
+
+    path = str(cfg.stop_verifier)
+    runtime = cfg.model_copy(update={"stop_verifier": None, "stop_min_confidence": None})
+    verifier = PanoVLNPolicy.from_pretrained(path, runtime=runtime)
+    if verifier.network.goal_room_head is None:
+        raise ConfigError(f"the stop verifier {path} has no goal-room head", where="policy.stop_verifier",
+                          fix="point it at a checkpoint trained with --set policy.goal_room_head=true "
+                              "--set train.goal_room_weight=W")
+    if verifier.needs_depth and not navigator.needs_depth:
+        raise ConfigError(f"the stop verifier {path} reads simulator depth, which this navigator's calls do "
+                          "not carry", where="policy.stop_verifier",
+                          fix="use a verifier with the navigator's geometry input, or set "
+                              "policy.geometry.range_from_rgb for both")
+    return verifier
+
+
+def verified_min_stop_q(base: float, goal_room_p: Sequence[float], threshold: float) -> list[float]:
+    """Per call: ``base`` (``policy.stop_min_confidence``) where the verifier's goal-room probability
+    reaches ``threshold``, :data:`NO_STOP` where it does not."""
+    return [float(base) if p >= threshold else NO_STOP for p in goal_room_p]
