@@ -369,7 +369,6 @@ class PanoVLNPolicy:
         return out
 
     def _plan_batch(self, inputs: list[PolicyInput]) -> list[Plan]:
-        import numpy as np
         import torch
 
         from .decoding import greedy_decode_batch
