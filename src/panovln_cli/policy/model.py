@@ -246,12 +246,15 @@ class PanoVLNPolicy:
         ids = [str(i.episode_id) for i in inputs]
         if len(inputs) > 1 and len(set(ids)) < len(ids):
             raise ValueError(f"plan_batch needs one input per episode, got episode ids {ids}")
-        # every episode of the batch keeps its cache bucket
-        self.cache.max_episodes = max(self.cache.max_episodes, 2 * len(inputs))
-        if self.prefixes is not None:
-            self.prefixes.max_episodes = max(self.prefixes.max_episodes, 2 * len(inputs))
+        self._keep_buckets(len(inputs))
         with torch_threads(self.cpu_threads):
             return self._plan_batch(inputs)
+
+    def _keep_buckets(self, n: int) -> None:
+        """Every episode of an n-input batch keeps its cache bucket (history features, prompt prefix)."""
+        self.cache.max_episodes = max(self.cache.max_episodes, 2 * n)
+        if self.prefixes is not None:
+            self.prefixes.max_episodes = max(self.prefixes.max_episodes, 2 * n)
 
     def _prepare(self, inp: PolicyInput) -> dict[str, Any]:
         """One sample of a call, before any encoding: its history sampled and looked up in the cache,
@@ -356,6 +359,7 @@ class PanoVLNPolicy:
             raise ConfigError(f"policy {self.source} has no goal-room head", where="policy.stop_verifier",
                               fix="train the verifier with --set policy.goal_room_head=true "
                                   "--set train.goal_room_weight=W")
+        self._keep_buckets(len(inputs))
         samples = [self._prepare(inp) for inp in inputs]
         self._encode(samples)
         out = []
