@@ -30,13 +30,18 @@ import tempfile
 import time
 from collections import OrderedDict
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from ..config.sections.policy import PolicyConfig
-from ..errors import ConfigError, DataError
-from ..fileio import atomic_write_json, read_json
+from ..fileio import atomic_write_json
 from .base import Plan, PolicyInput
+from .checkpoint_config import (  # noqa: F401  (re-exported: the checkpoint API callers import from here)
+    FORMAT,
+    RUNTIME_FIELDS,
+    VERSION,
+    _not_a_checkpoint,
+    checkpoint_policy_config,
+)
 from .network_build import (  # noqa: F401  (the file names are part of this module's checkpoint API)
     FUSION_FILE,
     GEOMETRY_FILE,
@@ -51,10 +56,7 @@ from .prefix_cache import make_prefix_cache
 
 log = logging.getLogger(__name__)
 
-FORMAT = "panovln-policy"
-VERSION = 1
 ROPE_MEMO_SIZE = 512
-RUNTIME_FIELDS = ("device", "dtype", "attn_implementation", "history_cache", "prefix_cache", "cpu_threads")
 
 
 def _policy_cfg(cfg: Any) -> PolicyConfig:
@@ -74,47 +76,6 @@ def torch_threads(n: int | None):
     finally:
         if n is not None and n != old:
             torch.set_num_threads(old)
-
-
-def _not_a_checkpoint(path: str) -> DataError:
-    """A missing or wrong checkpoint directory, with the checkpoints found inside it (a training
-    run's ``OUT`` holds them under ``checkpoints/``)."""
-    fix = ("pass --checkpoint DIR (or --set policy.checkpoint=DIR): a directory written by 'panovln train' "
-           "(OUT/checkpoints/latest or a step-N directory) or PanoVLNPolicy.save_pretrained; a table "
-           "preset's policy.checkpoint is a placeholder for yours")
-    if not os.path.isdir(path):
-        return DataError(f"checkpoint directory not found: {path}", where=path, fix=fix)
-    inside = sorted(str(p.parent) for pat in (f"*/{POLICY_FILE}", f"*/*/{POLICY_FILE}")
-                    for p in Path(path).glob(pat))
-    if inside:
-        fix = "it holds checkpoint(s): " + ", ".join(inside[-3:]) + "; pass one of them"
-    return DataError(f"'{path}' is not a PanoVLN checkpoint (no {POLICY_FILE})", where=path, fix=fix)
-
-
-def checkpoint_policy_config(path: str, runtime: PolicyConfig | None = None) -> PolicyConfig:
-    """The policy settings a checkpoint directory was saved with (its ``panovln_policy.json``), with
-    ``runtime``'s run-time fields (device, dtype, caches, threads, a stop gate or a range network set at
-    run time)."""
-    pfile = os.path.join(path, POLICY_FILE)
-    if not os.path.isfile(pfile):
-        raise _not_a_checkpoint(str(path))
-    meta = read_json(pfile)
-    if meta.get("format") != FORMAT or int(meta.get("version", 0)) > VERSION:
-        raise DataError(f"unsupported checkpoint format {meta.get('format')} v{meta.get('version')}", where=pfile)
-    data = dict(meta["policy"])
-    if runtime is not None:
-        data.update({k: getattr(runtime, k) for k in RUNTIME_FIELDS})
-        if runtime.stop_min_confidence is not None:  # set at run time: overrides the checkpoint's
-            data["stop_min_confidence"] = runtime.stop_min_confidence
-        if runtime.stop_verifier:  # a second network that vetoes stops: run time too
-            data["stop_verifier"] = runtime.stop_verifier
-            data["stop_verifier_threshold"] = runtime.stop_verifier_threshold
-        if runtime.geometry.range_from_rgb:  # where the depth encoder's range comes from: run time too
-            data["geometry"] = {**dict(data.get("geometry") or {}), "range_from_rgb": runtime.geometry.range_from_rgb}
-    try:
-        return PolicyConfig(**data)
-    except Exception as e:
-        raise ConfigError(f"invalid policy settings in the checkpoint: {e}", where=pfile) from e
 
 
 class PanoVLNPolicy:
@@ -226,6 +187,13 @@ class PanoVLNPolicy:
         self.calls = 0
         if self.verifier is not None:
             self.verifier.reset(episode, sim)
+
+    @property
+    def pad_token_id(self) -> int:
+        """The id that left-pads batched prompts: the tokenizer's pad, never one that reads as an image."""
+        bb = self.network.backbone
+        pad = getattr(bb.tokenizer, "pad_token_id", None)
+        return 0 if pad is None or int(pad) == bb.image_token_id else int(pad)
 
     @property
     def cpu_threads(self) -> int | None:
@@ -349,28 +317,10 @@ class PanoVLNPolicy:
         return prefills
 
     def goal_room_probabilities(self, inputs: Sequence[PolicyInput]) -> list[float]:
-        """P(the agent stands in the instruction's goal room) per input, from the goal-room head
-        (``policy.goal_room_head``) on the hidden state that predicts the first action word: the last
-        prompt position, as in training. The inputs' episodes keep their history caches here too."""
-        import torch
+        """P(in the instruction's goal room) per input from the goal-room head (:mod:`.stop_verifier`)."""
+        from .stop_verifier import goal_room_probabilities
 
-        head = self.network.goal_room_head
-        if head is None:
-            raise ConfigError(f"policy {self.source} has no goal-room head", where="policy.stop_verifier",
-                              fix="train the verifier with --set policy.goal_room_head=true "
-                                  "--set train.goal_room_weight=W")
-        self._keep_buckets(len(inputs))
-        samples = [self._prepare(inp) for inp in inputs]
-        self._encode(samples)
-        out = []
-        with torch.inference_mode(), torch_threads(self.cpu_threads):
-            self._fuse_geometry(samples)
-            for p in self._prefills(samples):
-                res = self.network.vlm(**p, output_hidden_states=True, logits_to_keep=1)
-                h = res.hidden_states[-1][0, -1]
-                out.append(float(torch.sigmoid(head(h).float()).squeeze()))
-        self.calls += len(inputs)
-        return out
+        return goal_room_probabilities(self, inputs)
 
     def _plan_batch(self, inputs: list[PolicyInput]) -> list[Plan]:
         import torch
@@ -394,9 +344,6 @@ class PanoVLNPolicy:
             self._fuse_geometry(samples)
             t3 = time.perf_counter()
             prefills = self._prefills(samples)
-            pad = getattr(net.backbone.tokenizer, "pad_token_id", None)
-            if pad is None or int(pad) == net.backbone.image_token_id:  # a pad must never read as an image
-                pad = 0
             prefixes = None
             if self.prefixes is not None:
                 from .history_cache import episode_key
@@ -404,7 +351,7 @@ class PanoVLNPolicy:
                 prefixes = [self.prefixes.lookup(net.vlm, episode_key(s["inp"].episode_id), p)
                             for s, p in zip(samples, prefills)]
             results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
-                                          pad_token_id=int(pad), prefixes=prefixes,
+                                          pad_token_id=self.pad_token_id, prefixes=prefixes,
                                           min_stop_q=stop_q)
         self.calls += len(inputs)
         end = time.perf_counter()

@@ -40,6 +40,33 @@ def load_stop_verifier(cfg: Any, navigator: Any) -> Any:
     return verifier
 
 
+def goal_room_probabilities(policy: Any, inputs: Sequence[Any]) -> list[float]:
+    """P(the agent stands in the instruction's goal room) per input, from ``policy``'s goal-room head on
+    the hidden state that predicts the first action word: the last prompt position, as in training. The
+    inputs are prepared, encoded and fused as for a plan (the episodes keep their history caches) and
+    prefilled as one left-padded batch, so the last position is every sample's own last token."""
+    import torch
+
+    from .decoding import collate_prefills
+    from .model import torch_threads
+
+    head = policy.network.goal_room_head
+    if head is None:
+        raise ConfigError(f"policy {policy.source} has no goal-room head", where="policy.stop_verifier",
+                          fix="train the verifier with --set policy.goal_room_head=true "
+                              "--set train.goal_room_weight=W")
+    policy._keep_buckets(len(inputs))
+    samples = [policy._prepare(inp) for inp in inputs]
+    policy._encode(samples)
+    with torch.inference_mode(), torch_threads(policy.cpu_threads):
+        policy._fuse_geometry(samples)
+        batch, _ = collate_prefills(policy._prefills(samples), pad_token_id=policy.pad_token_id)
+        res = policy.network.vlm(**batch, output_hidden_states=True, logits_to_keep=1)
+        p = torch.sigmoid(head(res.hidden_states[-1][:, -1]).float()).squeeze(-1)
+    policy.calls += len(inputs)
+    return [float(v) for v in p]
+
+
 def verified_min_stop_q(base: float, goal_room_p: Sequence[float], threshold: float) -> list[float]:
     """Per call: ``base`` (``policy.stop_min_confidence``) where the verifier's goal-room probability
     reaches ``threshold``, :data:`NO_STOP` where it does not."""
