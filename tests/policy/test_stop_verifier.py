@@ -7,13 +7,13 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from panovln_cli.actions import ACTIONS
 from panovln_cli.config import load_config
 from panovln_cli.errors import ConfigError
 from panovln_cli.policy.base import ListHistory, PolicyInput
 from panovln_cli.policy.decoding import gate_stop, greedy_decode_batch
 from panovln_cli.policy.model import PanoVLNPolicy, checkpoint_policy_config, torch_threads
 from panovln_cli.policy.stop_verifier import NO_STOP, verified_min_stop_q
+from policy_helpers import goal_room_verifier, stop_loving
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
@@ -39,24 +39,10 @@ def verifiers(tmp_path_factory):
     out = {}
     for name, bias in (("never", -30.0), ("always", 30.0)):
         torch.manual_seed(1)
-        pol = PanoVLNPolicy.from_config(_cfg("policy.goal_room_head=true"))
-        with torch.no_grad():
-            pol.network.goal_room_head.weight.zero_()
-            pol.network.goal_room_head.bias.fill_(bias)
+        pol = goal_room_verifier(PanoVLNPolicy.from_config(_cfg("policy.goal_room_head=true")), bias)
         pol.save_pretrained(str(root / name))
         out[name] = str(root / name)
     return out
-
-
-def _stop_loving(policy):
-    """Every action word gets the stop word's logit: greedy ties go to the first word, ``stop``."""
-    v, head = policy.vocab, policy.network.vlm.get_output_embeddings()
-    with torch.no_grad():
-        for cands in (v.first, v.later):
-            stop = cands[ACTIONS.index("stop")][0]
-            for c in cands:
-                head.weight[c[0]] = head.weight[stop]
-    return policy
 
 
 def test_gate_stop_takes_one_threshold_per_row():
@@ -75,9 +61,9 @@ def test_decode_rejects_a_threshold_list_of_the_wrong_length():
 
 def test_a_verifier_that_sees_no_goal_room_removes_every_stop(verifiers):
     with torch_threads(1):
-        plain = _stop_loving(PanoVLNPolicy.from_config(_cfg()))
-        vetoed = _stop_loving(PanoVLNPolicy.from_config(_cfg(f"policy.stop_verifier={verifiers['never']}")))
-        allowed = _stop_loving(PanoVLNPolicy.from_config(_cfg(f"policy.stop_verifier={verifiers['always']}")))
+        plain = stop_loving(PanoVLNPolicy.from_config(_cfg()))
+        vetoed = stop_loving(PanoVLNPolicy.from_config(_cfg(f"policy.stop_verifier={verifiers['never']}")))
+        allowed = stop_loving(PanoVLNPolicy.from_config(_cfg(f"policy.stop_verifier={verifiers['always']}")))
         base = plain.plan_batch(_inputs())
         never = vetoed.plan_batch(_inputs())
         always = allowed.plan_batch(_inputs())

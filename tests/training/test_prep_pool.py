@@ -121,6 +121,62 @@ def test_batched_dagger_rollouts_equal_one_episode_at_a_time(small):
     assert not (d / "r2" / "rollout-policy").exists()  # the weights the workers loaded are removed
 
 
+def test_dagger_rollouts_of_another_policy(small):
+    """``train.dagger_rollout_policy``: the roll-outs follow that checkpoint (with its stop verifier), not
+    the policy being trained, in one process or two; each stop state is labelled; the checkpoints stay."""
+    import torch
+
+    from panovln_cli.policy.model import PanoVLNPolicy
+    from panovln_cli.training.api import build_policy
+    from panovln_cli.training.dagger import rollout_round
+    from panovln_cli.training.distributed import DistInfo
+    from policy_helpers import goal_room_verifier, stop_loving
+
+    d, _cfg, episodes = small
+    base = [*SMALL, f"bench.synthetic_dir={d / 'bench'}", "eval.max_steps=40", "train.dagger_beta=[0.0]"]
+    c = load_config("smoke/train-tiny-depth-pos", base).config
+    torch.manual_seed(0)
+    stop_loving(build_policy(c)[0]).save_pretrained(str(d / "navigator"))
+    never = load_config("smoke/train-tiny-depth-pos", [*base, "policy.goal_room_head=true"]).config.policy
+    goal_room_verifier(PanoVLNPolicy.from_config(never), -30.0).save_pretrained(str(d / "never"))
+    torch.manual_seed(1)
+    trainee, _ = build_policy(c)
+    ext = [*base, f"train.dagger_rollout_policy={d / 'navigator'}"]
+    e, s, _ = rollout_round(load_config("smoke/train-tiny-depth-pos", ext).config, episodes, trainee, 1, DistInfo())
+    assert [x.gt_actions for x in e] == [[0]] * len(episodes)  # the navigator's: it stops at once
+    assert {(x.episode_id, x.step) for x in s} == {(x.episode_id, 0) for x in e}  # its stop state, labelled
+    vetoed = {}
+    for workers in (1, 2):
+        c2 = load_config("smoke/train-tiny-depth-pos", [*ext, f"train.dagger_rollout_verifier={d / 'never'}"]).config
+        vetoed[workers] = rollout_round(c2, episodes, trainee, 1, DistInfo(), workers=workers, scratch=d / f"v{workers}")
+    e, s, st = vetoed[1]
+    assert all(len(x.gt_actions) >= 40 and 0 not in x.gt_actions[:-1] for x in e)  # no stop: the verifier vetoes
+    assert [x.gt_actions for x in vetoed[2][0]] == [x.gt_actions for x in e] and vetoed[2][2] == st
+    assert list(map(str, vetoed[2][1])) == list(map(str, s))
+    assert (d / "navigator").is_dir() and (d / "never").is_dir()
+
+
+def test_dagger_rollout_settings_are_checked(tmp_path):
+    from panovln_cli.errors import ConfigError, DataError
+    from panovln_cli.training.api import check_dagger_rollout
+    from panovln_cli.training.dagger import stop_states
+
+    def cfg(*sets):
+        return load_config("smoke/train-tiny", list(sets)).config
+
+    with pytest.raises(ConfigError, match="no train.dagger_rollout_policy"):
+        check_dagger_rollout(cfg(f"train.dagger_rollout_verifier={tmp_path}"))
+    with pytest.raises(ConfigError, match="no DAgger rounds"):
+        check_dagger_rollout(cfg(f"train.dagger_rollout_policy={tmp_path}"))
+    with pytest.raises(DataError):
+        check_dagger_rollout(cfg(f"train.dagger_rollout_policy={tmp_path}", "train.dagger_rounds=1"))
+    check_dagger_rollout(cfg())  # plain DAgger / none: nothing to check
+    rec = {"actions": [1, 1, 0], "positions": [[0, 0, 0]] * 4, "stop_called": True}
+    assert stop_states(cfg(), rec) == []  # plain DAgger: the sampling rule alone
+    ext = cfg(f"train.dagger_rollout_policy={tmp_path}", "train.dagger_rounds=1")
+    assert stop_states(ext, rec) == [2] and stop_states(ext, {**rec, "stop_called": False}) == []
+
+
 WORKER_SCRIPT = HOLD_TASK + '''
 if __name__ == "__main__":
     from panovln_cli.config import load_config

@@ -34,6 +34,7 @@ def check_dagger_init(cfg: Any) -> None:
     from ..policy.model import checkpoint_policy_config
 
     t = cfg.train
+    check_dagger_rollout(cfg)
     if not t.dagger_init:
         return
     if t.dagger_rounds <= 0:
@@ -45,6 +46,26 @@ def check_dagger_init(cfg: Any) -> None:
         diff = ", ".join(f"policy.{k}: {_get(mine, k)!r} here, {_get(theirs, k)!r} in the checkpoint" for k in bad)
         raise ConfigError(f"train.dagger_init {t.dagger_init} was trained with other settings ({diff})",
                           where="train.dagger_init", fix="train with the checkpoint's preset, or set these keys to its values")
+
+
+def check_dagger_rollout(cfg: Any) -> None:
+    """``train.dagger_rollout_policy`` needs DAgger rounds and a checkpoint; its verifier needs it."""
+    from ..errors import ConfigError
+    from ..policy.model import checkpoint_policy_config
+
+    t = cfg.train
+    if t.dagger_rollout_verifier and not t.dagger_rollout_policy:
+        raise ConfigError("train.dagger_rollout_verifier is set but there is no train.dagger_rollout_policy",
+                          where="train.dagger_rollout_verifier",
+                          fix="set train.dagger_rollout_policy=CKPT (the navigator it verifies), or unset it")
+    if not t.dagger_rollout_policy:
+        return
+    if t.dagger_rounds <= 0:
+        raise ConfigError("train.dagger_rollout_policy is set but there are no DAgger rounds",
+                          where="train.dagger_rollout_policy", fix="add --dagger ROUNDS (or set train.dagger_rounds)")
+    checkpoint_policy_config(str(t.dagger_rollout_policy))  # a clear DataError for a wrong directory
+    if t.dagger_rollout_verifier:
+        checkpoint_policy_config(str(t.dagger_rollout_verifier))
 
 
 def dagger_init_policy(cfg: Any) -> tuple[Any, Any]:

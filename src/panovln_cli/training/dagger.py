@@ -188,13 +188,15 @@ def rollout_round(cfg: Any, episodes: list[Any], policy: Any, round_: int, dist:
     beta = beta_for_round(list(cfg.train.dagger_beta), round_)
     mine = episodes[dist.rank::dist.world_size]
     stats = {"round": round_, "beta": beta, "episodes": 0, "success": 0, "steps": 0, "expert_calls": 0, "calls": 0}
+    external = cfg.train.dagger_rollout_policy
     policy.network.eval()
     try:
         if workers > 1 and scratch is not None and len(mine) > 1:
             from . import prep_pool
 
-            path = Path(scratch) / "rollout-policy"
-            policy.save_pretrained(str(path))
+            path = Path(external or Path(scratch) / "rollout-policy")
+            if not external:
+                policy.save_pretrained(str(path))
             chunks = prep_pool.chunked(mine, [1] * len(mine), max(int(cfg.eval.batch), len(mine) // (4 * workers)))
             parts: dict[int, tuple[list[Any], list[TrainSample], dict]] = {}
 
@@ -208,15 +210,17 @@ def rollout_round(cfg: Any, episodes: list[Any], policy: Any, round_: int, dist:
                 prep_pool.run_chunks(_rollout_chunk, [(cfg, str(path), round_, c) for c in chunks], workers,
                                      cfg.sim, finished)
             finally:
-                import shutil
+                if not external:
+                    import shutil
 
-                shutil.rmtree(path, ignore_errors=True)
+                    shutil.rmtree(path, ignore_errors=True)
             results = [parts[i] for i in range(len(chunks))]
         else:
             from ..sim.base import SimulatorPerScenesDir
 
+            learner = load_rollout_policy(cfg, external) if external else policy
             with SimulatorPerScenesDir(cfg.sim) as sims:
-                results = [_rollout_and_label(cfg, mine, policy, round_, sims, progress)]
+                results = [_rollout_and_label(cfg, mine, learner, round_, sims, progress)]
     finally:
         policy.network.train()
     new_eps = [e for r in results for e in r[0]]
@@ -253,7 +257,9 @@ def _rollout_and_label(cfg: Any, eps: list[Any], policy: Any, round_: int, sims:
         for ep in group:  # each label in its own scene
             if sim.scene_id != ep.scene_id:
                 sim.load_scene(ep.scene_id)
-            labelled[str(ep.episode_id)] = label_rollout(sim, ep, records[str(ep.episode_id)], cfg, round_)
+            rec = records[str(ep.episode_id)]
+            labelled[str(ep.episode_id)] = label_rollout(sim, ep, rec, cfg, round_,
+                                                         extra_states=stop_states(cfg, rec))
     stats = {"episodes": len(eps), "success": sum(int(bool(r.get("success"))) for r in records.values()),
              "steps": sum(len(r["actions"]) for r in records.values()),
              "expert_calls": mixed.expert_calls, "calls": mixed.total_calls}
@@ -271,9 +277,33 @@ def _rollout_chunk(cfg: Any, path: str, round_: int, eps: list[Any]) -> tuple[li
 
     if path not in _WORKER_POLICIES:
         _WORKER_POLICIES.clear()
-        _WORKER_POLICIES[path] = PanoVLNPolicy.from_pretrained(path, runtime=cfg.policy)
+        if cfg.train.dagger_rollout_policy:
+            _WORKER_POLICIES[path] = load_rollout_policy(cfg, path)
+        else:
+            _WORKER_POLICIES[path] = PanoVLNPolicy.from_pretrained(path, runtime=cfg.policy)
         _WORKER_POLICIES[path].network.eval()
     return _rollout_and_label(cfg, eps, _WORKER_POLICIES[path], round_, worker_sims())
+
+
+def load_rollout_policy(cfg: Any, path: str) -> Any:
+    """``train.dagger_rollout_policy`` (its own network settings, this run's run-time settings) with
+    ``train.dagger_rollout_verifier`` as its stop verifier."""
+    from ..policy.model import PanoVLNPolicy
+
+    t = cfg.train
+    runtime = cfg.policy.model_copy(update={"stop_verifier": t.dagger_rollout_verifier,
+                                            "stop_verifier_threshold": t.dagger_rollout_verifier_threshold})
+    policy = PanoVLNPolicy.from_pretrained(str(path), runtime=runtime)
+    policy.network.eval()
+    return policy
+
+
+def stop_states(cfg: Any, record: dict) -> list[int]:
+    """The state where a roll-out of ``train.dagger_rollout_policy`` called stop (where a stop verifier
+    trained on it must decide); none for plain DAgger, whose states follow the sampling rule alone."""
+    if not cfg.train.dagger_rollout_policy or not record.get("stop_called"):
+        return []
+    return [len(record["actions"]) - 1]  # the step whose action was the stop
 
 
 def _sample_from_json(d: dict) -> TrainSample:

@@ -86,3 +86,12 @@ class TrainConfig(Section):
                                  "off = plain DAgger (the paper has no DAgger)")
     dagger_init: str | None = Field(None, description="start the DAgger rounds from this policy checkpoint "
                                     "instead of an expert (behaviour-cloning) phase; needs train.dagger_rounds > 0")
+    dagger_rollout_policy: str | None = Field(None, description="roll out with this policy checkpoint instead "
+                                              "of the one being trained (DAgger on another policy's visited "
+                                              "states, e.g. a stop verifier trained where the navigator it "
+                                              "serves goes and stops); the states where it stopped are labelled "
+                                              "too; default: the policy being trained (plain DAgger)")
+    dagger_rollout_verifier: str | None = Field(None, description="the stop verifier (policy.stop_verifier) "
+                                                "of train.dagger_rollout_policy during the roll-outs")
+    dagger_rollout_verifier_threshold: float = Field(0.5, gt=0, lt=1, description="its threshold "
+                                                     "(policy.stop_verifier_threshold)")
