@@ -6,7 +6,8 @@ Reads RUN/episodes.jsonl and the house sidecars of the benchmark (BENCH/scenes/S
 rectangles, objects). For every episode that called stop it finds the room of the stop position and of
 the goal, and the goal object (the object named in the instruction's last sentence that lies nearest
 the goal). It prints, per run, how the stops divide into: success (≤ 3 m); in the goal room but > 3 m;
-in another room *of the goal room's type*; in a room of another type; and, for the wrong stops, how
+in another room *of the goal room's type*; in a room of another type (and how often that type is named in the instruction, i.e. a room the route passes
+through); and, for the wrong stops, how
 often an object with the goal object's label (any colour) or its label and colour lies within 1.5 m of
 the stop. Shares are of the stopped episodes, with 95% bootstrap intervals. Numbers, never assertions.
 """
@@ -62,7 +63,8 @@ def classify(rec: dict, side: dict) -> dict:
     obj = goal_object(side, rec["instruction"], goal)
     out = {"success": bool(rec["success"]), "goal_room": at is not None and gr is not None and at["id"] == gr["id"],
            "goal_type": at is not None and gr is not None and at["type"] == gr["type"],
-           "label_near": None, "label_colour_near": None}
+           "label_near": None, "label_colour_near": None,
+           "type_named": at is not None and at["type"].replace("_", " ").lower() in rec["instruction"].lower()}
     if obj is not None:
         out["label_near"] = near(side, x, z, obj["label"], None)
         out["label_colour_near"] = near(side, x, z, obj["label"], obj["colour"])
@@ -97,6 +99,8 @@ def main() -> None:
         print(f"  wrong stop, in the goal room            {share([c['goal_room'] for c in wrong])}")
         print(f"  wrong stop, other room of the goal's type {share([c['goal_type'] and not c['goal_room'] for c in wrong])}")
         print(f"  wrong stop, room of another type        {share([not c['goal_type'] for c in wrong])}")
+        other = [c for c in wrong if not c["goal_type"]]
+        print(f"  of those, the stop room's type is named in the instruction {share([c['type_named'] for c in other])}")
         lab = [c for c in wrong if c["label_near"] is not None]
         print(f"  wrong stop, goal label within {NEAR_M} m    {share([c['label_near'] for c in lab])}")
         print(f"  wrong stop, goal label+colour within {NEAR_M} m {share([c['label_colour_near'] for c in lab])}")
