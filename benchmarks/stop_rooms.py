@@ -7,8 +7,8 @@ rectangles, objects). For every episode that called stop it finds the room of th
 the goal, and the goal object (the object named in the instruction's last sentence that lies nearest
 the goal). It prints, per run, how the stops divide into: success (≤ 3 m); in the goal room but > 3 m;
 in another room *of the goal room's type*; in a room of another type (and how often that type is named
-in the instruction, i.e. a room the route passes through); and, for the wrong stops, how often an object with the goal object's label (any colour) or its label and colour lies within 1.5 m of
-the stop. Shares are of the stopped episodes, with 95% bootstrap intervals. Numbers, never assertions.
+in the instruction, i.e. a room the route passes through); and, for the wrong stops, how often an object
+with the goal object's label (any colour) or its label and colour lies within 1.5 m of the stop. Shares are of the stopped episodes, with 95% bootstrap intervals. Numbers, never assertions.
 """
 
 from __future__ import annotations
