@@ -108,8 +108,8 @@ class CallRecorder:
             self.images.append(list(images))
             return self._enc(images)
 
-        def dec(model, prefills, vocab, horizon, pad_token_id=0, prefixes=None):
-            res = self._dec(model, prefills, vocab, horizon, pad_token_id, prefixes)
+        def dec(model, prefills, vocab, horizon, pad_token_id=0, prefixes=None, **kw):
+            res = self._dec(model, prefills, vocab, horizon, pad_token_id, prefixes, **kw)
             self.prefills.append(list(prefills))
             self.prefixes.append(list(prefixes) if prefixes else [None] * len(prefills))
             self.results.append(res)

@@ -45,7 +45,7 @@ class PatternSim(PlaneSim):
 
 def strip(rec: dict) -> dict:
     out = {k: v for k, v in rec.items() if k not in TIMING}
-    out["plans"] = [{k: v for k, v in p.items() if k not in ("latency_s", "uncertainty")} for p in rec["plans"]]
+    out["plans"] = [{k: v for k, v in p.items() if k not in ("latency_s", "uncertainty", "stop_q")} for p in rec["plans"]]
     return out
 
 
@@ -55,6 +55,8 @@ def assert_same_records(a: dict, b: dict, atol: float = 1e-4) -> None:
         assert strip(rec) == strip(b[k]), k  # same actions, positions, plans, metrics
         for pa, pb in zip(rec["plans"], b[k]["plans"]):
             np.testing.assert_allclose(pa["uncertainty"], pb["uncertainty"], atol=atol, rtol=1e-4)
+            assert ("stop_q" in pa) == ("stop_q" in pb)
+            np.testing.assert_allclose(pa.get("stop_q", 0.0), pb.get("stop_q", 0.0), atol=atol, rtol=1e-4)
 
 
 def collect(runner, eps, batch):

@@ -96,3 +96,53 @@ def test_a_verifier_without_a_head_and_the_run_time_override(tmp_path, verifiers
         f"policy.stop_verifier={verifiers['never']}", "policy.stop_verifier_threshold=0.7"))
     assert got.stop_verifier == verifiers["never"] and got.stop_verifier_threshold == 0.7
     assert checkpoint_policy_config(str(tmp_path / "plain"), runtime=_cfg()).stop_verifier is None
+
+
+def test_confirm_stop_asks_for_a_stop_per_row_where_its_q_is_high_enough():
+    from panovln_cli.policy.stop_rules import confirm_stop
+    from panovln_cli.policy.stop_verifier import confirmed_first_stop_q
+
+    # ACTIONS order: stop, forward, left, right; q(stop) = 0.05, 0.3, 0.6
+    scores = torch.log(torch.tensor([[0.05, 0.85, 0.05, 0.05], [0.3, 0.5, 0.1, 0.1], [0.6, 0.2, 0.1, 0.1]]))
+    choice = scores.argmax(dim=1)
+    assert confirm_stop(scores, choice, None).tolist() == [1, 1, 0]
+    assert confirm_stop(scores, choice, [0.2, 0.2, 0.2]).tolist() == [1, 0, 0]
+    assert confirm_stop(scores, choice, [0.01, NO_STOP, 0.2]).tolist() == [0, 1, 0]
+    assert confirm_stop(scores, choice, [NO_STOP] * 3).tolist() == [1, 1, 0]
+    assert confirmed_first_stop_q([0.5, 0.95, 0.99], 0.95, 0.2) == [NO_STOP, 0.2, 0.2]
+    assert confirmed_first_stop_q([0.5, 0.95], None, 0.2) is None
+
+
+def test_a_confident_verifier_with_confirm_stops_a_navigator_that_would_walk_on(verifiers):
+    """The random-init navigator does not choose stop first; with confirm on and a verifier that is sure it
+    stands in the goal room, its first action becomes stop; with a verifier that is sure it does not,
+    nothing changes. Every plan records the navigator's own q(stop) at the first position."""
+    with torch_threads(1):
+        plain = PanoVLNPolicy.from_config(_cfg())
+        base = plain.plan_batch(_inputs())
+        assert all(p.actions[0] != "stop" for p in base)
+        q0 = [float(p.q[0][0]) for p in base]
+        assert [p.info["stop_q"] for p in base] == pytest.approx(q0)
+        low = min(q0) * 0.5
+        sure = PanoVLNPolicy.from_config(_cfg(f"policy.stop_verifier={verifiers['always']}",
+                                              "policy.stop_verifier_threshold=0.5",
+                                              "policy.stop_verifier_confirm=0.9",
+                                              f"policy.stop_verifier_confirm_q={low}"))
+        doubt = PanoVLNPolicy.from_config(_cfg(f"policy.stop_verifier={verifiers['never']}",
+                                               "policy.stop_verifier_confirm=0.9",
+                                               f"policy.stop_verifier_confirm_q={low}"))
+        strict = PanoVLNPolicy.from_config(_cfg(f"policy.stop_verifier={verifiers['always']}",
+                                                "policy.stop_verifier_confirm=0.9",
+                                                f"policy.stop_verifier_confirm_q={max(q0) * 1.5}"))
+        forced, vetoed, kept = sure.plan_batch(_inputs()), doubt.plan_batch(_inputs()), strict.plan_batch(_inputs())
+    assert all(p.actions[0] == "stop" for p in forced)
+    assert all(np.allclose(a.q[0], b.q[0], atol=1e-6) for a, b in zip(forced, base))  # q itself is unchanged
+    assert all("stop" not in p.actions for p in vetoed)
+    assert [p.actions for p in kept] == [p.actions for p in base]  # its q(stop) is below the confirm q
+
+
+def test_confirm_below_the_veto_threshold_is_refused(verifiers):
+    with pytest.raises(ConfigError) as e:
+        PanoVLNPolicy.from_config(_cfg(f"policy.stop_verifier={verifiers['always']}",
+                                       "policy.stop_verifier_threshold=0.9", "policy.stop_verifier_confirm=0.5"))
+    assert e.value.where == "policy.stop_verifier_confirm" and "threshold" in e.value.fix

@@ -267,6 +267,8 @@ class EpisodeRunner:
                "latency_s": float(latency)}
         if "goal_room_p" in plan.info:  # policy.stop_verifier's estimate at this call
             rec["goal_room_p"] = float(plan.info["goal_room_p"])
+        if "stop_q" in plan.info:  # the navigator's q(stop) at the first position (offline stop analyses)
+            rec["stop_q"] = float(plan.info["stop_q"])
         es.plans.append(rec)
         es.call += 1
 

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..actions import ACTIONS, action_uncertainty, normalise_over_actions
+from .stop_rules import confirm_stop, gate_stop  # noqa: F401  (gate_stop: part of this module's API)
 
 
 @dataclass(frozen=True)
@@ -79,27 +80,6 @@ def _log_softmax(logits) -> Any:
     import torch
 
     return torch.log_softmax(logits.float(), dim=-1)
-
-
-def gate_stop(scores, choice, min_stop_q):
-    """``choice`` (argmax of the (B, 4) word scores) with each ``stop`` whose q (Eq. 2, softmax over the
-    four words) is below ``min_stop_q`` replaced by the best other word (``policy.stop_min_confidence``).
-    ``min_stop_q``: one float for the batch or one per row (above 1: no stop at all for that row, what
-    ``policy.stop_verifier`` sets where the agent is not in the goal room)."""
-    import torch
-
-    if isinstance(min_stop_q, (int, float)):
-        if min_stop_q <= 0:
-            return choice
-    else:
-        min_stop_q = torch.as_tensor(min_stop_q, dtype=torch.float64, device=scores.device)
-        if not bool((min_stop_q > 0).any()):
-            return choice
-    stop = ACTIONS.index("stop")
-    q_stop = torch.softmax(scores.double(), dim=1)[:, stop]
-    others = scores.clone()
-    others[:, stop] = float("-inf")
-    return torch.where((choice == stop) & (q_stop < min_stop_q), others.argmax(dim=1), choice)
 
 
 _CACHE_KWARG: dict[type, str] = {}
@@ -163,14 +143,16 @@ def _step(model, tokens: tuple[int, ...], cache, device) -> tuple[Any, Any]:
 
 
 def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int,
-                  min_stop_q: float = 0.0) -> DecodeResult:
+                  min_stop_q: float = 0.0, first_stop_q: float | None = None) -> DecodeResult:
     """Prefill the prompt (``prefill`` = forward kwargs) and decode ``horizon`` action words greedily."""
-    return greedy_decode_batch(model, [prefill], vocab, horizon, min_stop_q=min_stop_q)[0]
+    return greedy_decode_batch(model, [prefill], vocab, horizon, min_stop_q=min_stop_q,
+                               first_stop_q=None if first_stop_q is None else [first_stop_q])[0]
 
 
 def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: ActionVocabulary, horizon: int,
                         pad_token_id: int = 0, prefixes: Sequence[Any] | None = None,
-                        min_stop_q: float | Sequence[float] = 0.0) -> list[DecodeResult]:
+                        min_stop_q: float | Sequence[float] = 0.0,
+                        first_stop_q: Sequence[float] | None = None) -> list[DecodeResult]:
     """:func:`greedy_decode` of several prompts at once: one left-padded prefill and one forward per
     position for the whole batch (single-token action words; each sample gets the result it would get
     alone, within float tolerance). Multi-token words are decoded one sample at a time.
@@ -179,19 +161,27 @@ def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: A
     the rest is prefilled; used when every prompt has one (and the words are single tokens).
 
     ``min_stop_q`` > 0: a ``stop`` whose q is below it is replaced by the best other word (:func:`gate_stop`;
-    0 = plain greedy, the paper); one value for all prompts or one per prompt."""
+    0 = plain greedy, the paper); one value for all prompts or one per prompt. ``first_stop_q``: one value
+    per prompt, the q of ``stop`` at the first position from which it is chosen (:func:`confirm_stop`;
+    None = plain greedy)."""
     if not prefills:
         return []
+    if first_stop_q is not None:
+        first_stop_q = [float(v) for v in first_stop_q]
+        if len(first_stop_q) != len(prefills):
+            raise ValueError(f"first_stop_q has {len(first_stop_q)} values for {len(prefills)} prompts")
     if not isinstance(min_stop_q, (int, float)):
         min_stop_q = [float(v) for v in min_stop_q]
         if len(min_stop_q) != len(prefills):
             raise ValueError(f"min_stop_q has {len(min_stop_q)} values for {len(prefills)} prompts")
     per = min_stop_q if isinstance(min_stop_q, list) else [min_stop_q] * len(prefills)
     if not vocab.single_token or (len(prefills) > 1 and not hasattr(getattr(model, "model", None), "rope_deltas")):
-        return [_greedy_decode_one(model, p, vocab, horizon, q) for p, q in zip(prefills, per)]
+        firsts = first_stop_q or [None] * len(prefills)
+        return [_greedy_decode_one(model, p, vocab, horizon, q, f) for p, q, f in zip(prefills, per, firsts)]
     if prefixes is not None and (len(prefixes) != len(prefills) or any(p is None for p in prefixes)):
         prefixes = None
-    return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id, prefixes, min_stop_q)
+    return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id, prefixes, min_stop_q,
+                                       first_stop_q)
 
 
 def collate_prefills(prefills: Sequence[dict[str, Any]], pad_token_id: int = 0) -> tuple[dict[str, Any], Any]:
@@ -248,7 +238,8 @@ def _concat_encoder_outputs(outputs: Sequence[dict[str, Any]]) -> dict[str, Any]
 
 def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], vocab: ActionVocabulary,
                                 horizon: int, pad_token_id: int, prefixes: Sequence[Any] | None = None,
-                                min_stop_q: float | list[float] = 0.0) -> list[DecodeResult]:
+                                min_stop_q: float | list[float] = 0.0,
+                                first_stop_q: list[float] | None = None) -> list[DecodeResult]:
     """All four words are one token: each position is one batched forward; scores, argmax and the next
     tokens stay tensors (no per-step Python over the batch)."""
     import torch
@@ -289,6 +280,8 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
             scores = logp.index_select(1, ids_i)  # (B, 4)
             rows.append(scores)
             choice = gate_stop(scores, scores.argmax(dim=1), min_stop_q)
+            if i == 0:
+                choice = confirm_stop(scores, choice, first_stop_q)
             choices.append(choice)
             if i == horizon - 1:
                 break
@@ -316,7 +309,7 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
 
 
 def _greedy_decode_one(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, horizon: int,
-                       min_stop_q: float = 0.0) -> DecodeResult:
+                       min_stop_q: float = 0.0, first_stop_q: float | None = None) -> DecodeResult:
     """One prompt, any tokenisation of the words: a multi-token word is scored whole on a copy of the cache."""
     import torch
 
@@ -343,7 +336,10 @@ def _greedy_decode_one(model: Any, prefill: dict[str, Any], vocab: ActionVocabul
                     states[a] = (lp[-1], c)
                 scores[i, a] = s
             row = torch.from_numpy(scores[i:i + 1])
-            best = int(gate_stop(row, row.argmax(dim=1), min_stop_q)[0])
+            choice = gate_stop(row, row.argmax(dim=1), min_stop_q)
+            if i == 0 and first_stop_q is not None:
+                choice = confirm_stop(row, choice, [first_stop_q])
+            best = int(choice[0])
             actions.append(ACTIONS[best])
             if i == horizon - 1:
                 break

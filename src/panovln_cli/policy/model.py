@@ -32,6 +32,7 @@ from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any
 
+from ..actions import ACTIONS
 from ..config.sections.policy import PolicyConfig
 from ..fileio import atomic_write_json
 from .base import Plan, PolicyInput
@@ -57,6 +58,7 @@ from .prefix_cache import make_prefix_cache
 log = logging.getLogger(__name__)
 
 ROPE_MEMO_SIZE = 512
+STOP_INDEX = ACTIONS.index("stop")
 
 
 def _policy_cfg(cfg: Any) -> PolicyConfig:
@@ -330,12 +332,14 @@ class PanoVLNPolicy:
         t_start = time.perf_counter()
         net = self.network
         stop_q: float | list[float] = float(self.cfg.stop_min_confidence or 0.0)
-        verified = None
+        verified = first_stop_q = None
         if self.verifier is not None:  # policy.stop_verifier: no stop where the agent is not in the goal room
-            from .stop_verifier import verified_min_stop_q
+            from .stop_verifier import confirmed_first_stop_q, verified_min_stop_q
 
             verified = self.verifier.goal_room_probabilities(inputs)
             stop_q = verified_min_stop_q(stop_q, verified, float(self.cfg.stop_verifier_threshold))
+            first_stop_q = confirmed_first_stop_q(verified, self.cfg.stop_verifier_confirm,
+                                                  float(self.cfg.stop_verifier_confirm_q))
         samples = [self._prepare(inp) for inp in inputs]
         t1 = time.perf_counter()
         self._encode(samples)
@@ -352,7 +356,7 @@ class PanoVLNPolicy:
                             for s, p in zip(samples, prefills)]
             results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
                                           pad_token_id=self.pad_token_id, prefixes=prefixes,
-                                          min_stop_q=stop_q)
+                                          min_stop_q=stop_q, first_stop_q=first_stop_q)
         self.calls += len(inputs)
         end = time.perf_counter()
         plans = []
@@ -366,6 +370,7 @@ class PanoVLNPolicy:
                 "cache": s["cache"], "forwards": res.forwards, "scores": res.scores.tolist(),
                 "model": self.source, "batch": len(inputs),
             })
+            info["stop_q"] = float(res.q[0][STOP_INDEX])  # the navigator's q(stop) at the first position
             if verified is not None:
                 info["goal_room_p"] = verified[len(plans)]
             # latency: what this call waited for, from the batch's start (= the call's time when alone)

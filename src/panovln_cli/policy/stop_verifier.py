@@ -3,8 +3,11 @@
 
 At every call the verifier sees the same input as the navigator and estimates P(the agent stands in the
 instruction's goal room). Where it is below ``policy.stop_verifier_threshold`` the navigator's decoding
-may not choose ``stop`` at any position of that plan (:func:`.decoding.gate_stop` with a threshold above
-1); elsewhere decoding is unchanged. The stopping diagnostic (``benchmarks/stop_rooms.py``) is why: the
+may not choose ``stop`` at any position of that plan (:func:`.stop_rules.gate_stop` with a threshold above
+1); elsewhere decoding is unchanged. With ``policy.stop_verifier_confirm`` the verifier also asks for a
+stop: where its probability reaches that value, the plan's first action is ``stop`` if the navigator gives
+it a q of at least ``policy.stop_verifier_confirm_q`` (:func:`.stop_rules.confirm_stop`), because a vetoed
+navigator rarely proposes a stop again when it reaches the goal. The stopping diagnostic (``benchmarks/stop_rooms.py``) is why: the
 shipped navigator's wrong stops lie in a room of another type than the goal's in 90% of val_dev episodes,
 while a goal-room head reaches 92% balanced accuracy on val_dev states (``benchmarks/probe_goal_room.py``).
 An evaluation-time lever, off in the paper presets.
@@ -26,7 +29,14 @@ def load_stop_verifier(cfg: Any, navigator: Any) -> Any:
     from .model import PanoVLNPolicy
 
     path = str(cfg.stop_verifier)
-    runtime = cfg.model_copy(update={"stop_verifier": None, "stop_min_confidence": None})
+    confirm = cfg.stop_verifier_confirm
+    if confirm is not None and confirm < cfg.stop_verifier_threshold:
+        raise ConfigError(f"policy.stop_verifier_confirm {confirm:g} is below policy.stop_verifier_threshold "
+                          f"{cfg.stop_verifier_threshold:g}: the verifier would both forbid and ask for a stop",
+                          where="policy.stop_verifier_confirm",
+                          fix="set it at or above the threshold, or null for the veto alone")
+    runtime = cfg.model_copy(update={"stop_verifier": None, "stop_min_confidence": None,
+                                     "stop_verifier_confirm": None})
     verifier = PanoVLNPolicy.from_pretrained(path, runtime=runtime)
     if verifier.network.goal_room_head is None:
         raise ConfigError(f"the stop verifier {path} has no goal-room head", where="policy.stop_verifier",
@@ -71,3 +81,12 @@ def verified_min_stop_q(base: float, goal_room_p: Sequence[float], threshold: fl
     """Per call: ``base`` (``policy.stop_min_confidence``) where the verifier's goal-room probability
     reaches ``threshold``, :data:`NO_STOP` where it does not."""
     return [float(base) if p >= threshold else NO_STOP for p in goal_room_p]
+
+
+def confirmed_first_stop_q(goal_room_p: Sequence[float], confirm: float | None, q: float) -> list[float] | None:
+    """Per call: the navigator's least q(stop) at the first position for a stop to be asked for — ``q``
+    (``policy.stop_verifier_confirm_q``) where the verifier's goal-room probability reaches ``confirm``
+    (``policy.stop_verifier_confirm``), :data:`NO_STOP` (never) elsewhere; None when ``confirm`` is off."""
+    if confirm is None:
+        return None
+    return [float(q) if p >= confirm else NO_STOP for p in goal_room_p]

@@ -116,6 +116,13 @@ class PolicyConfig(Section):
                                       "the checkpoint's, off in the paper presets (None)")
     stop_verifier_threshold: float = Field(0.5, gt=0, lt=1, description="the goal-room probability below "
                                            "which policy.stop_verifier forbids stopping")
+    stop_verifier_confirm: float | None = Field(None, gt=0, lt=1, description="the goal-room probability at "
+                                                "or above which policy.stop_verifier also *asks* for a stop: the "
+                                                "plan's first action becomes 'stop' where the navigator gives it "
+                                                "a q of at least stop_verifier_confirm_q (None: veto only; must "
+                                                "be >= stop_verifier_threshold)")
+    stop_verifier_confirm_q: float = Field(0.1, gt=0, lt=1, description="the navigator's least q(stop) (Eq. 2, "
+                                           "first position) for policy.stop_verifier_confirm to stop")
     geometry: GeometryConfig = GeometryConfig()
     progress_head: bool = Field(False, description="an auxiliary linear head on the hidden state that predicts "
                                 "the first action, trained to estimate route progress (train.progress_weight); a "
