@@ -54,9 +54,12 @@ def _child_args(config, overrides, out, resume, dagger, max_steps, horizon, obse
               help="instead of the policy, pretrain the tiny PanoVGGT geometry encoder on synthetic RGB -> range "
                    f"panoramas (geometry_pretrain.*; default preset {GEOMETRY_PRESET}; --max-steps sets "
                    "geometry_pretrain.steps; --out defaults to geometry_pretrain.out)")
+@click.option("--average", "average", multiple=True, metavar="CKPT",
+              help="instead of training, write the uniform mean of the weights of these policy checkpoints (two "
+                   "or more, one run; repeat the option) to --out")
 @click.pass_context
 def train(ctx, config, overrides, out, resume, dagger, max_steps, horizon, observation, sampling,
-          nproc_per_node, nnodes, node_rank, rdzv_endpoint, geometry_pretrain) -> None:
+          nproc_per_node, nnodes, node_rank, rdzv_endpoint, geometry_pretrain, average) -> None:
     """Fine-tune the policy on action sequences (teacher forcing, Eq. 1).
 
     \b
@@ -64,7 +67,11 @@ def train(ctx, config, overrides, out, resume, dagger, max_steps, horizon, obser
     panovln train -c tables/train-r2r-rxr --out runs/main --nproc-per-node 8
     torchrun --nproc-per-node 8 -m panovln_cli train -c tables/train-r2r-rxr --out runs/main
     panovln train --geometry-pretrain --out runs/panovggt-tiny-depth
+    panovln train --average RUN/checkpoints/step-018000 --average RUN/checkpoints/step-020000 --out RUN/avg
     """
+    if average:
+        _run_average(average, out, resume or dagger is not None or max_steps is not None or geometry_pretrain)
+        return
     if geometry_pretrain:
         bad = [f for f, v in (("--dagger", dagger), ("--horizon", horizon), ("--observation", observation),
                               ("--sampling", sampling), ("--nproc-per-node", nproc_per_node)) if v is not None]
@@ -113,6 +120,20 @@ def train(ctx, config, overrides, out, resume, dagger, max_steps, horizon, obser
             raise click.exceptions.Exit(code)
         return
     _run(loaded, out, resume)
+
+
+def _run_average(sources, out, other_flags: bool) -> None:
+    if other_flags:
+        raise click.UsageError("--average trains nothing: drop --resume, --dagger, --max-steps and "
+                               "--geometry-pretrain")
+    if not out:
+        raise click.UsageError("--average needs --out DIR for the averaged checkpoint")
+    from ..console import stdout
+    from ..training.averaging import average_checkpoints
+
+    res = average_checkpoints(list(sources), out)
+    stdout.print(f"averaged {len(res['sources'])} checkpoints ({res['averaged_parameters']:,} parameters): "
+                 f"{res['out']}")
 
 
 def _run(loaded, out, resume) -> None:
