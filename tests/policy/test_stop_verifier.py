@@ -95,6 +95,11 @@ def test_a_verifier_without_a_head_and_the_run_time_override(tmp_path, verifiers
     got = checkpoint_policy_config(str(tmp_path / "plain"), runtime=_cfg(
         f"policy.stop_verifier={verifiers['never']}", "policy.stop_verifier_threshold=0.7"))
     assert got.stop_verifier == verifiers["never"] and got.stop_verifier_threshold == 0.7
+    assert got.stop_verifier_confirm is None
+    got = checkpoint_policy_config(str(tmp_path / "plain"), runtime=_cfg(
+        f"policy.stop_verifier={verifiers['never']}", "policy.stop_verifier_confirm=0.95",
+        "policy.stop_verifier_confirm_q=0.3"))
+    assert got.stop_verifier_confirm == 0.95 and got.stop_verifier_confirm_q == 0.3
     assert checkpoint_policy_config(str(tmp_path / "plain"), runtime=_cfg()).stop_verifier is None
 
 

@@ -49,6 +49,8 @@ def checkpoint_policy_config(path: str, runtime: PolicyConfig | None = None) -> 
         if runtime.stop_verifier:  # a second network that vetoes stops: run time too
             data["stop_verifier"] = runtime.stop_verifier
             data["stop_verifier_threshold"] = runtime.stop_verifier_threshold
+            data["stop_verifier_confirm"] = runtime.stop_verifier_confirm
+            data["stop_verifier_confirm_q"] = runtime.stop_verifier_confirm_q
         if runtime.geometry.range_from_rgb:  # where the depth encoder's range comes from: run time too
             data["geometry"] = {**dict(data.get("geometry") or {}), "range_from_rgb": runtime.geometry.range_from_rgb}
     try:
