@@ -246,6 +246,12 @@ def prepare_data(cfg: Any, out: Path, dist: DistInfo, progress: Progress | None 
 
             rec_eps, rec_samples = load_or_build_recovery(cfg, episodes, out, dist, progress, workers=workers)
             episodes, samples = list(episodes) + rec_eps, list(samples) + rec_samples
+    if cfg.train.stop_radius_m is not None:
+        from .stop_region import relabel_stop_region
+
+        samples, counts = relabel_stop_region(episodes, samples, cfg.sim, float(cfg.train.stop_radius_m))
+        log.info("stop-region labels (train.stop_radius_m=%g): %d of %d targets cut, %d now start with stop",
+                 cfg.train.stop_radius_m, counts["changed"], counts["samples"], counts["first_action_stop"])
     cache_dir = Path(cfg.train.frame_cache_dir) if cfg.train.frame_cache_dir else out / "frames"
     cache = FrameCache(cache_dir, cfg.sim, perspective_hfov_deg=cfg.policy.perspective_hfov_deg,
                        erp_height=erp_render_height(cfg))
@@ -325,6 +331,9 @@ def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress
     cfg = loaded.config
     out = Path(out)
     check_dagger_init(cfg)
+    from .stop_region import check_stop_radius
+
+    check_stop_radius(cfg)
     dist = init_distributed(cfg.policy.device)
     try:
         if dist.is_main:

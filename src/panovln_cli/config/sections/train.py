@@ -76,6 +76,11 @@ class TrainConfig(Section):
     recovery_noise: float = Field(0.08, ge=0, lt=1, description="per-step probability of starting a burst of "
                                   "random moves in a recovery roll-out")
     recovery_burst: int = Field(6, ge=1, description="longest burst of random moves (uniform 1..N)")
+    stop_radius_m: float | None = Field(None, gt=0, description="stop-region labels (training/stop_region.py): "
+                                        "every H-action target is cut with a stop at the first state of its "
+                                        "trajectory within this geodesic distance of the goal, the target of an "
+                                        "expert that stops there (the shortest-path expert stops within 0.25 m; "
+                                        "must be below eval.success_distance_m); None = the expert's own labels")
     dagger_rounds: int = Field(0, ge=0)
     dagger_beta: list[float] = Field(default_factory=lambda: [0.5])
     dagger_episodes: int | None = Field(None, ge=1, description="roll out this many training episodes per "
