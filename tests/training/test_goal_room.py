@@ -9,13 +9,13 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from line_sim import LineSims
 from panovln_cli.actions import FORWARD, LEFT, STOP
 from panovln_cli.bench.format import Episode, Goal
 from panovln_cli.config import load_config
 from panovln_cli.erp import heading_to_quat
 from panovln_cli.errors import ConfigError, DataError
 from panovln_cli.policy.model import GOAL_ROOM_FILE, PanoVLNPolicy
-from panovln_cli.sim.base import AgentState, StepResult
 from panovln_cli.sim.procgen import SIDECAR_VERSION
 from panovln_cli.training import goal_room as gr
 from panovln_cli.training.api import make_policy_loss, policy_loss
@@ -32,47 +32,6 @@ ROOMS = [{"id": 0, "type": "hallway", "polygon": [[-1, -1], [-1, 0.5], [1, 0.5],
 
 def _cfg(*extra):
     return load_config("smoke/train-tiny", [*SETTINGS, *extra]).config
-
-
-class LineSim:
-    """A corridor along -Z: forward moves 0.25 m, turns change the heading only."""
-
-    scene_id = "s.glb"
-
-    def __init__(self):
-        self.pos, self.heading = np.zeros(3), 0.0
-
-    def load_scene(self, scene_id):
-        self.scene_id = scene_id
-
-    def reset(self, position, rotation):
-        self.pos, self.heading = np.asarray(position, float).copy(), 0.0
-        return AgentState.from_heading(self.pos.copy(), self.heading)
-
-    def set_state(self, state):
-        pass
-
-    def step(self, a):
-        if a == FORWARD:
-            self.pos = self.pos + np.array([0.0, 0.0, -0.25])
-        return StepResult(AgentState.from_heading(self.pos.copy(), self.heading), collided=False)
-
-
-class Sims:
-    opened = []
-
-    def __init__(self, sim_cfg):
-        pass
-
-    def get(self, scenes_dir):
-        Sims.opened.append(scenes_dir)
-        return LineSim()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        pass
 
 
 def _house(tmp_path):
@@ -100,30 +59,30 @@ def test_room_at_finds_the_rectangle_and_nothing_in_a_doorway():
 def test_labels_mark_the_states_inside_the_goal_room(tmp_path, monkeypatch):
     from panovln_cli.sim import base
 
-    monkeypatch.setattr(base, "SimulatorPerScenesDir", Sims)
-    Sims.opened = []
+    monkeypatch.setattr(base, "SimulatorPerScenesDir", LineSims)
+    LineSims.opened = []
     ep = _ep(tmp_path)
     labels = gr.goal_room_labels([ep], _samples("9", range(11)), _cfg().sim)
     # z after each state: 0, -.25, -.5, -.75, -1 (hallway), -1 (turn), -1.25 … -2 (bedroom), -2 (stop)
     assert [labels[("s.glb", "9", s)] for s in range(11)] == [0.0] * 6 + [1.0] * 5
-    assert Sims.opened  # replayed in the simulator: the episode has no recorded locations
+    assert LineSims.opened  # replayed in the simulator: the episode has no recorded locations
 
 
 def test_recorded_locations_need_no_simulator(tmp_path, monkeypatch):
     from panovln_cli.sim import base
 
-    monkeypatch.setattr(base, "SimulatorPerScenesDir", Sims)
-    Sims.opened = []
+    monkeypatch.setattr(base, "SimulatorPerScenesDir", LineSims)
+    LineSims.opened = []
     locs = [np.array([0.0, 0, -0.3 * i]) for i in range(10)]  # bedroom from z = -1.2 (state 4); 10: the stop
     labels = gr.goal_room_labels([_ep(tmp_path, locations=locs)], _samples("9", [0, 3, 4, 9, 10]), _cfg().sim)
     assert [labels[("s.glb", "9", s)] for s in (0, 3, 4, 9, 10)] == [0.0, 0.0, 1.0, 1.0, 1.0]
-    assert Sims.opened == []
+    assert LineSims.opened == []
 
 
 def test_a_scene_without_a_sidecar_or_an_unknown_episode_is_a_data_error(tmp_path, monkeypatch):
     from panovln_cli.sim import base
 
-    monkeypatch.setattr(base, "SimulatorPerScenesDir", Sims)
+    monkeypatch.setattr(base, "SimulatorPerScenesDir", LineSims)
     ep = _ep(tmp_path)
     (tmp_path / "s.json").unlink()
     ep.extra[SCENES_DIR_KEY] = str(tmp_path)

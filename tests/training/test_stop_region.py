@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from line_sim import LineSims
 from panovln_cli.actions import FORWARD, LEFT, RIGHT, STOP
 from panovln_cli.bench.format import Episode, Goal
 from panovln_cli.config import load_config
 from panovln_cli.erp import heading_to_quat
 from panovln_cli.errors import ConfigError, DataError
-from panovln_cli.sim.base import AgentState, StepResult
 from panovln_cli.training import stop_region as sr
 from panovln_cli.training.samples import TrainSample
 
@@ -32,48 +32,6 @@ def test_cut_target_stops_at_the_first_state_within_the_radius():
     assert sr.cut_target(fwd, [FORWARD], [2.0, 1.0], 1.5) == (FORWARD, STOP, STOP, STOP)
 
 
-class LineSim:
-    """A corridor along -Z: forward moves 0.25 m, turns change the heading only; the geodesic distance is the
-    distance along the corridor (the simulator API: ``geodesic_distance(a, b) -> float`` in metres)."""
-
-    scene_id = "s.glb"
-
-    def __init__(self):
-        self.pos, self.heading = np.zeros(3), 0.0
-
-    def load_scene(self, scene_id):
-        self.scene_id = scene_id
-
-    def reset(self, position, rotation):
-        self.pos, self.heading = np.asarray(position, float).copy(), 0.0
-        return AgentState.from_heading(self.pos.copy(), self.heading)
-
-    def set_state(self, state):
-        pass
-
-    def step(self, a):
-        if a == FORWARD:
-            self.pos = self.pos + np.array([0.0, 0.0, -0.25])
-        return StepResult(AgentState.from_heading(self.pos.copy(), self.heading), collided=False)
-
-    def geodesic_distance(self, a, b):
-        return float(abs(np.asarray(a, float)[2] - np.asarray(b, float)[2]))
-
-
-class Sims:
-    def __init__(self, sim_cfg):
-        pass
-
-    def get(self, scenes_dir):
-        return LineSim()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        pass
-
-
 def _episode():
     # 12 forward steps of 0.25 m to z = -3 (the goal), then stop: state k is 3 - 0.25 k from the goal
     acts = [FORWARD] * 12 + [STOP]
@@ -89,7 +47,7 @@ def _sample(step, target):
 def test_relabel_cuts_expert_and_recovery_targets_on_the_replayed_trajectory(monkeypatch):
     from panovln_cli.sim import base
 
-    monkeypatch.setattr(base, "SimulatorPerScenesDir", Sims)
+    monkeypatch.setattr(base, "SimulatorPerScenesDir", LineSims)
     cfg = load_config("smoke/train-tiny", [f"policy.horizon={H}"]).config
     ep = _episode()
     acts = ep.gt_actions
