@@ -4,7 +4,7 @@
 #      (evaluation only; CONFIRM / CONFIRM_Q selected on val_dev with benchmarks/stop_confirm_offline.py
 #      over a default val_dev run, whose plans record goal_room_p and stop_q);
 #   2. train.stop_radius_m: fine-tune the shipped navigator for STEPS updates on stop-region labels
-#      (RADIUS m), against the same fine-tune on the unchanged labels (the control), both from
+#      (RADIUS m, and 0.75 m), against the same fine-tune on the unchanged labels (the control), both from
 #      checkpoints/tiny-synthetic-depth at peak LR 3e-4 (vision and merger 3e-5), evaluated on val_dev with
 #      the shipped verifier (the panovln eval default).
 # Environment: OUT (runs/levers), CONFIRM (0.9), CONFIRM_Q (0.2), RADIUS (1.5), STEPS (3000), WORKERS (2),
@@ -40,16 +40,22 @@ evaluate confirm-val_unseen val_unseen "${confirm[@]}"
 finetune() {  # NAME [--set …]: STEPS updates from the shipped navigator (resumable)
   local name=$1; shift
   [[ -d "$OUT/$name/final" ]] && return 0
+  # the recovery roll-outs do not depend on the labels: reuse the first fine-tune's (~12 min each otherwise)
+  if [[ ! -f "$OUT/$name/recovery.rank0.json" && -f "$OUT/ft-stoprad15/recovery.rank0.json" ]]; then
+    mkdir -p "$OUT/$name" && cp "$OUT/ft-stoprad15/recovery.rank0.json" "$OUT/$name/"
+  fi
   panovln train -c smoke/train-tiny-depth-pos --out "$OUT/$name" --resume \
     --set policy.checkpoint=checkpoints/tiny-synthetic-depth --set "train.frame_cache_dir=$FRAMES" \
     --set "train.max_steps=$STEPS" --set train.language_lr=3e-4 --set train.projector_lr=3e-4 \
     --set train.vision_lr=3e-5 --set train.merger_lr=3e-5 "$@"
 }
 finetune ft-stoprad15 --set "train.stop_radius_m=$RADIUS"
+finetune ft-stoprad075 --set "train.stop_radius_m=0.75"
 finetune ft-control
 verifier=(--set policy.stop_verifier=checkpoints/tiny-goal-room-verifier --set policy.stop_verifier_threshold=0.9)
-for name in ft-stoprad15 ft-control; do  # with the shipped verifier, as panovln eval runs the shipped navigator
+for name in ft-stoprad15 ft-stoprad075 ft-control; do  # with the shipped verifier, as panovln eval runs the shipped navigator
   evaluate "$name-val_dev" val_dev --checkpoint "$OUT/$name/final" "${verifier[@]}"
 done
-panovln metrics "$OUT/sq-val_dev" "$OUT/ft-control-val_dev" "$OUT/ft-stoprad15-val_dev" --paired --format md
-panovln metrics "$OUT/sq-val_dev" "$OUT/ft-control-val_dev" "$OUT/ft-stoprad15-val_dev" --behaviour --format md
+runs=("$OUT/sq-val_dev" "$OUT/ft-control-val_dev" "$OUT/ft-stoprad075-val_dev" "$OUT/ft-stoprad15-val_dev")
+panovln metrics "${runs[@]}" --paired --format md
+panovln metrics "${runs[@]}" --behaviour --format md
