@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import DataError
-from .samples import SCENES_DIR_KEY
 
 LabelKey = tuple[str, str, int]  # (scene_id, episode_id, step)
 
@@ -48,38 +47,23 @@ def sidecar_rooms(scenes_dir: str | None, scene_id: str) -> list[dict]:
 def goal_room_labels(episodes: Iterable[Any], samples: Iterable[Any], sim_cfg: Any,
                      default_scenes_dir: str | None = None) -> dict[LabelKey, float]:
     """``{(scene_id, episode_id, step): 1.0 | 0.0}`` for every sample whose episode is in ``episodes``."""
-    from ..sim.base import SimulatorPerScenesDir
-    from .frames import trajectory_poses
+    from .sample_poses import sampled_trajectories
 
-    wanted: dict[tuple[str, str], set[int]] = {}
-    for s in samples:
-        wanted.setdefault((s.scene_id, str(s.episode_id)), set()).add(int(s.step))
-    by_key = {(e.scene_id, str(e.episode_id)): e for e in episodes}
-    missing = sorted(set(wanted) - set(by_key))
-    if missing:
-        raise DataError(f"{len(missing)} training samples' episodes are unknown (first: {missing[0]})",
-                        where="training samples")
+    samples = list(samples)
     rooms: dict[tuple[str, str], list[dict]] = {}
     labels: dict[LabelKey, float] = {}
-    order = sorted(wanted, key=lambda k: (str(by_key[k].extra.get(SCENES_DIR_KEY, default_scenes_dir)), k[0]))
-    with SimulatorPerScenesDir(sim_cfg) as sims:
-        for key in order:
-            ep = by_key[key]
-            scenes_dir = str(ep.extra.get(SCENES_DIR_KEY, default_scenes_dir or sim_cfg.scenes_dir))
-            if (scenes_dir, ep.scene_id) not in rooms:
-                rooms[(scenes_dir, ep.scene_id)] = sidecar_rooms(scenes_dir, ep.scene_id)
-            rr = rooms[(scenes_dir, ep.scene_id)]
-            goal = ep.goal_position
-            goal_room = room_at(rr, float(goal[0]), float(goal[2]))
-            locs, acts = ep.gt_locations, ep.gt_actions or []
-            replay = not (locs is not None and len(locs) >= len(acts))  # else the recorded locations serve
-            poses = trajectory_poses(ep, sims.get(scenes_dir) if replay else None)
-            for step in wanted[key]:
-                if not 0 <= step < len(poses):
-                    raise DataError(f"episode {key} has no state {step}", where="training samples")
-                pos = poses[step][0]
-                here = room_at(rr, float(pos[0]), float(pos[2]))
-                labels[(key[0], key[1], step)] = float(goal_room is not None and here == goal_room)
+    for tr in sampled_trajectories(list(episodes), samples, sim_cfg, default_scenes_dir):
+        ep = tr.episode
+        if (tr.scenes_dir, ep.scene_id) not in rooms:
+            rooms[(tr.scenes_dir, ep.scene_id)] = sidecar_rooms(tr.scenes_dir, ep.scene_id)
+        rr = rooms[(tr.scenes_dir, ep.scene_id)]
+        goal = ep.goal_position
+        goal_room = room_at(rr, float(goal[0]), float(goal[2]))
+        for i in tr.indices:
+            step = int(samples[i].step)
+            pos = tr.poses[step][0]
+            here = room_at(rr, float(pos[0]), float(pos[2]))
+            labels[(ep.scene_id, str(ep.episode_id), step)] = float(goal_room is not None and here == goal_room)
     return labels
 
 

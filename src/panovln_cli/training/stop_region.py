@@ -21,8 +21,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..actions import STOP, pad_with_stop
-from ..errors import ConfigError, DataError
-from .samples import SCENES_DIR_KEY
+from ..errors import ConfigError
 
 
 def check_stop_radius(cfg: Any) -> None:
@@ -52,41 +51,25 @@ def cut_target(target: Sequence[int], future_actions: Sequence[int], distances: 
 def relabel_stop_region(episodes: Sequence[Any], samples: Sequence[Any], sim_cfg: Any, radius: float,
                         default_scenes_dir: str | None = None) -> tuple[list[Any], dict[str, int]]:
     """``samples`` with :func:`cut_target` targets, in order, and counts (samples changed, all-stop)."""
-    from ..sim.base import SimulatorPerScenesDir
-    from .frames import trajectory_poses
+    from .sample_poses import sampled_trajectories
 
-    by_key = {(e.scene_id, str(e.episode_id)): e for e in episodes}
-    wanted: dict[tuple[str, str], list[int]] = {}
-    for i, s in enumerate(samples):
-        wanted.setdefault((s.scene_id, str(s.episode_id)), []).append(i)
-    missing = sorted(set(wanted) - set(by_key))
-    if missing:
-        raise DataError(f"{len(missing)} training samples' episodes are unknown (first: {missing[0]})",
-                        where="training samples")
     out = list(samples)
     changed = all_stop = 0
-    order = sorted(wanted, key=lambda k: (str(by_key[k].extra.get(SCENES_DIR_KEY, default_scenes_dir)), k[0]))
-    with SimulatorPerScenesDir(sim_cfg) as sims:
-        for key in order:
-            ep = by_key[key]
-            sim = sims.get(str(ep.extra.get(SCENES_DIR_KEY, default_scenes_dir or sim_cfg.scenes_dir)))
-            if sim.scene_id != ep.scene_id:
-                sim.load_scene(ep.scene_id)
-            poses = trajectory_poses(ep, sim)
-            steps = {int(samples[i].step) + j for i in wanted[key] for j in range(len(samples[i].target))}
-            dist = {t: float(sim.geodesic_distance(poses[t][0], ep.goal_position))
-                    for t in sorted(steps) if 0 <= t < len(poses)}
-            acts = [int(a) for a in (ep.gt_actions or [])]
-            for i in wanted[key]:
-                s = samples[i]
-                t, h = int(s.step), len(s.target)
-                if not 0 <= t < len(poses):
-                    raise DataError(f"episode {key} has no state {t}", where="training samples")
-                future = acts[t:t + h]
-                distances = [dist[t + j] for j in range(min(h, len(poses) - t))]
-                new = cut_target(s.target, future, distances, radius)
-                if new != tuple(s.target):
-                    out[i] = dataclasses.replace(s, target=new)
-                    changed += 1
-                    all_stop += int(new[0] == STOP)
+    for tr in sampled_trajectories(episodes, samples, sim_cfg, default_scenes_dir, need_sim=True):
+        ep, sim, poses = tr.episode, tr.sim, tr.poses
+        if sim.scene_id != ep.scene_id:
+            sim.load_scene(ep.scene_id)
+        steps = {int(samples[i].step) + j for i in tr.indices for j in range(len(samples[i].target))}
+        dist = {t: float(sim.geodesic_distance(poses[t][0], ep.goal_position))
+                for t in sorted(steps) if t < len(poses)}
+        acts = [int(a) for a in (ep.gt_actions or [])]
+        for i in tr.indices:
+            s = samples[i]
+            t, h = int(s.step), len(s.target)
+            distances = [dist[t + j] for j in range(min(h, len(poses) - t))]
+            new = cut_target(s.target, acts[t:t + h], distances, radius)
+            if new != tuple(s.target):
+                out[i] = dataclasses.replace(s, target=new)
+                changed += 1
+                all_stop += int(new[0] == STOP)
     return out, {"changed": changed, "first_action_stop": all_stop, "samples": len(out)}
