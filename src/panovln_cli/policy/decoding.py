@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..actions import ACTIONS, action_uncertainty, normalise_over_actions
+from .decode_step import TextDecodeStep, fast_step_supported
 from .stop_rules import confirm_stop, gate_stop  # noqa: F401  (gate_stop: part of this module's API)
 
 
@@ -275,6 +276,7 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
                 for i in range(min(horizon, 2))]
         rows, choices = [], []
         forwards = 1
+        fast = TextDecodeStep(model, mask, horizon) if fast_step_supported(model) else None
         for i in range(horizon):
             ids_i = cand[min(i, 1)]
             scores = logp.index_select(1, ids_i)  # (B, 4)
@@ -286,15 +288,19 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
             if i == horizon - 1:
                 break
             nxt = ids_i[choice].view(b, 1)
-            step_kw: dict[str, Any] = {kw: cache}
-            if deltas is not None:
-                step_kw["position_ids"] = (pos + i).view(1, b, 1).expand(3, b, 1)
-            if mask is not None:
-                mask = torch.cat([mask, mask.new_ones((b, 1))], dim=1)
-                step_kw["attention_mask"] = mask
-            out = model(input_ids=nxt, use_cache=True, logits_to_keep=1, **step_kw)
-            cache = output_cache(out)
-            logp = _log_softmax(out.logits[:, -1])
+            positions = None if deltas is None else (pos + i).view(1, b, 1).expand(3, b, 1)
+            if fast is not None:  # the language model alone, masks ready-made (:mod:`.decode_step`)
+                logits, cache = fast(nxt, cache, positions)
+            else:
+                step_kw: dict[str, Any] = {kw: cache}
+                if positions is not None:
+                    step_kw["position_ids"] = positions
+                if mask is not None:
+                    mask = torch.cat([mask, mask.new_ones((b, 1))], dim=1)
+                    step_kw["attention_mask"] = mask
+                out = model(input_ids=nxt, use_cache=True, logits_to_keep=1, **step_kw)
+                cache, logits = output_cache(out), out.logits[:, -1]
+            logp = _log_softmax(logits)
             forwards += 1
     t2 = time.perf_counter()
     scores_all = torch.stack(rows, dim=1).double().cpu().numpy()  # (B, H, 4)

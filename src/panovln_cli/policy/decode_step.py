@@ -1,0 +1,79 @@
+"""One cached single-token decoding forward through the language model alone (issue 15).
+
+A decoding step of :func:`.decoding.greedy_decode_batch` feeds one action token per sample after the
+KV cache. Through the full ``…ForConditionalGeneration`` it pays, at every step, for the multimodal
+wrapper (no images at that point), the cache-argument deprecation shim, output capturing and the
+causal-mask builder, which on the tiny CPU model is a sixth of a step. :class:`TextDecodeStep` runs
+the same step as the wrapped model does it — the input embedding, the model's own language model
+with the same position ids and cache, the LM head on the last position — and hands the language
+model its padding mask ready-made, as the 4-D boolean mask transformers' SDPA path builds for a
+one-token query (``create_causal_mask`` returns a 4-D mask as it is; the recurrent layers of Qwen3.5
+ignore it, as they ignore a decoded token's mask anyway). Same logits, bit for bit
+(``tests/policy/test_decode_step.py`` checks them against the full forward, and the mask against
+``create_causal_mask``, on each backbone).
+
+It is used only where that equivalence is known: the SDPA attention implementation and language
+models whose layers are full (or linear) attention; anything else (eager or flash attention, sliding
+windows, another architecture) takes the full forward.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+FAST_LAYER_TYPES = frozenset({"full_attention", "linear_attention"})  # linear: Qwen3.5's Gated DeltaNet
+
+
+def _text_config(model: Any) -> Any:
+    cfg = model.config
+    return getattr(cfg, "text_config", cfg)
+
+
+def fast_step_supported(model: Any) -> bool:
+    """Whether :class:`TextDecodeStep` reproduces ``model``'s own decoding forward (see the module)."""
+    inner = getattr(model, "model", None)
+    lm = getattr(inner, "language_model", None)
+    if lm is None or getattr(model, "lm_head", None) is None or not hasattr(inner, "get_input_embeddings"):
+        return False
+    tcfg = _text_config(model)
+    impl = getattr(tcfg, "_attn_implementation", None) or getattr(model.config, "_attn_implementation", None)
+    if impl != "sdpa":
+        return False
+    types = getattr(tcfg, "layer_types", None) or ["full_attention"]
+    if not set(types) <= FAST_LAYER_TYPES:
+        return False
+    return not getattr(tcfg, "use_sliding_window", False)
+
+
+class TextDecodeStep:
+    """Decoding forwards of one batch: ``step(ids (B, 1), cache, position_ids) -> (logits (B, V), cache)``.
+
+    ``mask`` is the batch's 2-D padding mask after the prefill (``None`` when nothing is padded);
+    each step appends one attended position, as the full forward's growing mask does."""
+
+    def __init__(self, model: Any, mask: Any, steps: int):
+        import torch
+
+        self.embed = model.model.get_input_embeddings()
+        self.lm = model.model.language_model
+        self.head = model.lm_head
+        from .decoding import cache_kwarg
+
+        self.kw = cache_kwarg(self.lm)
+        self.mask = None
+        if mask is not None:
+            b, n = mask.shape
+            self.mask = torch.cat([mask.bool(), mask.new_ones((b, steps), dtype=torch.bool)], dim=1)
+        self.length = 0 if mask is None else int(mask.shape[1])
+
+    def next_mask(self) -> Any:
+        """The (B, 1, 1, kv) boolean mask of the next one-token step (True: attend); ``None`` unpadded."""
+        self.length += 1
+        return None if self.mask is None else self.mask[:, None, None, : self.length]
+
+    def __call__(self, ids: Any, cache: Any, position_ids: Any) -> tuple[Any, Any]:
+        from .decoding import output_cache
+
+        out = self.lm(inputs_embeds=self.embed(ids), attention_mask=self.next_mask(), position_ids=position_ids,
+                      use_cache=True, **{self.kw: cache})
+        return self.head(out.last_hidden_state[:, -1]), output_cache(out)
