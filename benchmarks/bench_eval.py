@@ -7,14 +7,15 @@ Prints episodes/s and steps/s for
 and the speed-up of ``--workers 2`` over 1 (processes, episodes sharded by scene).
 
 With ``--policy-batch K`` it measures batched evaluation instead (issue 15): episodes/s of the shipped
-tiny policy (``--checkpoint``, default ``checkpoints/tiny-synthetic``) with CGE on the synthetic
-val_unseen split at ``eval.batch`` 1 and each K, interleaved ``--repeat`` times in one process, the
-medians and their ratios, whether every batch size wrote the same actions as batch 1, and the
+tiny policy (``--checkpoint``, default ``checkpoints/tiny-synthetic``, which never stops) with CGE on
+the synthetic val_unseen split at ``eval.batch`` 1 and each K, for each ``--workers`` count,
+interleaved ``--repeat`` times, the medians and their ratios over the single-episode runner (batch 1,
+one worker), whether every setting wrote the same actions as that runner, and the
 ``forward`` policy (no model, never stops) as the simulator-only ceiling.
 
     python benchmarks/bench_eval.py [--episodes N] [--height H] [--skip-workers]
-    python benchmarks/bench_eval.py --policy-batch 2,4,8,16 [--episodes 16] [--repeat 2] [--skip-forward]
-        [--set eval.workers=1]
+    python benchmarks/bench_eval.py --policy-batch 2,4,8,16 [--workers 1,2] [--episodes 16] [--repeat 2]
+        [--skip-forward] [--checkpoint checkpoints/tiny-synthetic-depth]
 
 The numbers depend on the machine's load; the load average is printed with them.
 """
@@ -70,9 +71,10 @@ def _register_looking_oracle() -> None:
 
 def policy_batch(args) -> int:
     """episodes/s and steps/s of the tiny policy at eval.batch 1 and each K (medians over interleaved
-    repeats), beside two rows without a model on the same episodes: ``forward`` (never stops, nothing
-    rendered: the simulator's stepping cost) and ``oracle-looking`` (the current ERP and history
-    rendered at every replan like the VLM's: what batching the model cannot remove)."""
+    repeats), for each ``--workers`` count, against the single-episode runner (batch 1, one worker: the
+    runner before batching); beside two rows without a model on the same episodes: ``forward`` (never
+    stops, nothing rendered: the simulator's stepping cost) and ``oracle-looking`` (the current ERP and
+    history rendered at every replan like the VLM's: what batching the model cannot remove)."""
     import statistics
 
     from panovln_cli.config import load_config
@@ -80,6 +82,7 @@ def policy_batch(args) -> int:
 
     _register_looking_oracle()
     sizes = sorted({1, *_batches(args.policy_batch)})
+    workers = _batches(args.workers)
     common = ["cge.strategy=cge", "eval.fsync=false", f"bench.episodes={args.episodes or 8}"]
     if args.data:
         common.append(f"bench.synthetic_dir={args.data}")
@@ -87,21 +90,24 @@ def policy_batch(args) -> int:
     base = ["policy.name=panovln", f"policy.checkpoint={args.checkpoint}", *common]
     tmp = Path(tempfile.mkdtemp(prefix="bench-eval-batch-"))
     print(f"cores: {os.cpu_count()}  load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    _run(load_config("base/cpu", base + ["bench.episodes=1", "eval.batch=1"]), tmp / "warm")
+    _run(load_config("base/cpu", base + ["bench.episodes=1", "eval.batch=1", "eval.workers=1"]), tmp / "warm")
     rows: dict[str, list[tuple[float, float]]] = {}  # label -> [(episodes/s, steps/s)]
-    actions: dict[int, dict] = {}
+    actions: dict[str, dict] = {}
+    settings = [(1, 1)] + [(b, w) for w in workers for b in sizes if (b, w) != (1, 1)]
     # the looking oracle is registered in this process only, so it runs here (eval.workers=1), not in workers
     plain = [] if args.skip_forward else [("forward", ["policy.name=forward"]),
                                            ("oracle-looking", ["policy.name=oracle-looking", "eval.workers=1"])]
     for r in range(max(1, args.repeat)):
-        for b in sizes:
-            out = tmp / f"b{b}-{r}"
-            dt, n, steps, renders, s = _run(load_config("base/cpu", base + [f"eval.batch={b}"]), out)
+        for b, w in settings:
+            label = f"batch {b:2d}, {w} worker{'s' if w > 1 else ''}"
+            out = tmp / f"b{b}-w{w}-{r}"
+            dt, n, steps, renders, s = _run(load_config("base/cpu", base + [f"eval.batch={b}", f"eval.workers={w}"]),
+                                            out)
             recs = read_records(out)
             calls = sum(len(x["plans"]) for x in recs.values())
-            actions[b] = {i: x["actions"] for i, x in recs.items()}
-            rows.setdefault(f"batch {b}", []).append((n / dt, steps / dt))
-            print(f"batch {b:3d} (repeat {r}): {n} ep, {steps} steps, {calls} calls, {renders} renders in {dt:7.2f} s"
+            actions[label] = {i: x["actions"] for i, x in recs.items()}
+            rows.setdefault(label, []).append((n / dt, steps / dt))
+            print(f"{label} (repeat {r}): {n} ep, {steps} steps, {calls} calls, {renders} renders in {dt:7.2f} s"
                   f"  {n / dt:.3f} ep/s  {steps / dt:6.1f} steps/s  {calls / dt:6.1f} calls/s  SR {s.SR:.1f}", flush=True)
         for label, extra in plain:
             dt, n, steps, renders, s = _run(load_config("base/cpu", common + extra), tmp / f"{label}-{r}")
@@ -109,12 +115,13 @@ def policy_batch(args) -> int:
             print(f"{label} (no model) (repeat {r}): {n} ep, {steps} steps, {renders} renders in {dt:7.2f} s"
                   f"  {n / dt:.3f} ep/s  {steps / dt:6.1f} steps/s", flush=True)
     med = {k: (statistics.median(x[0] for x in v), statistics.median(x[1] for x in v)) for k, v in rows.items()}
-    e1 = med["batch 1"][0]
-    print("\nmedians (speed-up in episodes/s over batch 1):")
-    for b in sizes:
-        e, st = med[f"batch {b}"]
-        print(f"  batch {b:3d}: {e:.3f} ep/s  {st:7.1f} steps/s  {e / e1:5.2f}x  same actions as batch 1: "
-              f"{actions[b] == actions[1]}")
+    first = next(iter(actions))
+    e1 = med[first][0]
+    print(f"\nmedians (speed-up in episodes/s over the single-episode runner, {first.strip()}):")
+    for label in actions:
+        e, st = med[label]
+        print(f"  {label}: {e:.3f} ep/s  {st:7.1f} steps/s  {e / e1:5.2f}x  same actions as the single-episode "
+              f"runner: {actions[label] == actions[first]}")
     for label, _ in plain:
         e, st = med[label]
         print(f"  {label:14s} {e:.3f} ep/s  {st:7.1f} steps/s  (no model{', one process' if label == 'oracle-looking' else ''})")
@@ -134,9 +141,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-forward", action="store_true", help="--policy-batch: skip the rows without a model")
     ap.add_argument("--checkpoint", default="checkpoints/tiny-synthetic")
     ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions (--policy-batch)")
+    ap.add_argument("--workers", default="1", metavar="W[,W...]",
+                    help="--policy-batch: eval.workers of the batched rows (e.g. 1,2; base/cpu runs 2: the "
+                         "episodes are split over two processes, each with up to K in flight); the baseline "
+                         "is always batch 1 with one worker")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="--policy-batch: config override for every row, e.g. eval.workers=1 (base/cpu runs 2 "
-                         "workers, so K episodes are split over two processes of K/2 in flight)")
+                    help="--policy-batch: config override for every row")
     args = ap.parse_args(argv)
     if args.policy_batch is not None:
         return policy_batch(args)

@@ -74,6 +74,27 @@ def test_session_history_kept_and_bounded():
     assert pol.resets == 1
 
 
+@pytest.mark.parametrize("reduced", [True, False])
+def test_jpegs_are_decoded_at_the_smallest_scale_that_covers_the_policys_sizes(reduced):
+    """robot.decode_reduced: a 960x480 panorama for a policy that resizes it to at most 256x128 is decoded
+    at 1/2 scale (480x240), its frames at 1/4 (240x120, then the 128x64 history size); off: full size."""
+    pol = ScriptedPolicy()
+    sizes = ["policy.current_erp_size=[256,128]", "policy.history_erp_size=[128,64]",
+             f"robot.decode_reduced={str(reduced).lower()}"]
+    c = _client(pol, *sizes)
+    big = encode_jpeg(erp(480, seed=1))
+    assert _post(c, big).status_code == 200
+    frames = [("frames", ("f.jpg", encode_jpeg(erp(480, seed=k)), "image/jpeg")) for k in (2, 3)]
+    data = {"instruction": "go to the kitchen", "session": "s1", "reset": "false", "step": "3"}
+    r = c.post("/v1/plan", data=data, files=[("image", ("f.jpg", big, "image/jpeg"))] + frames)
+    assert r.status_code == 200, r.text
+    last = pol.inputs[-1]
+    assert last.observation.shape == ((240, 480, 3) if reduced else (480, 960, 3))
+    assert last.history.frame(1).shape == (64, 128, 3)
+    full = resize(erp(480, seed=2), 128, 64).astype(float)  # the frame, from the raw panorama
+    assert np.abs(last.history.frame(1).astype(float) - full).mean() < 6.0  # JPEG's error, either way
+
+
 def test_unknown_session_bad_step_and_reset_endpoint():
     c = _client()
     r = _post(c, reset="false", session="nope")

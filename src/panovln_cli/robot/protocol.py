@@ -175,18 +175,39 @@ def check_jpeg(data: bytes, max_pixels: int | None = None, part: str = "the 'ima
     return w, h
 
 
-def decode_jpeg(data: bytes, max_pixels: int | None = None, part: str = "the 'image' part") -> np.ndarray:
+JPEG_SCALES = (8, 4, 2)  # libjpeg's DCT-domain reductions
+_REDUCED_BITS = {1: 0, 2: 16, 4: 32, 8: 48}  # OpenCV: IMREAD_REDUCED_COLOR_s = IMREAD_COLOR | these bits
+
+
+def jpeg_scale(width: int, height: int, need: tuple[int, int] | None) -> int:
+    """The largest JPEG reduction (8, 4, 2, else 1) whose decoded image still covers ``need`` (W, H), the
+    largest size the policy resizes the panorama to; ``None``: full size."""
+    if need is None:
+        return 1
+    for s in JPEG_SCALES:
+        if width // s >= need[0] and height // s >= need[1]:
+            return s
+    return 1
+
+
+def decode_jpeg(data: bytes, max_pixels: int | None = None, part: str = "the 'image' part",
+                scale: int = 1) -> np.ndarray:
     """JPEG bytes -> RGB uint8 (H, W, 3); raises :class:`ProtocolError` for anything else.
 
     The size is read from the frame header first (:func:`check_jpeg`): more than ``max_pixels``
-    (``robot.max_pixels``) is a 413 and a wrong aspect ratio a 422, both before any pixel is decoded."""
+    (``robot.max_pixels``) is a 413 and a wrong aspect ratio a 422, both before any pixel is decoded.
+    ``scale`` 2, 4 or 8 decodes at that fraction of the size in the DCT domain (:func:`jpeg_scale`),
+    ~2× cheaper than decoding in full and then shrinking."""
     import cv2
 
     w, h = check_jpeg(data, max_pixels, part)
     buf = np.frombuffer(data, dtype=np.uint8)
     rgb_flag = getattr(cv2, "IMREAD_COLOR_RGB", None)  # OpenCV >= 4.10 decodes straight to RGB
-    img = cv2.imdecode(buf, rgb_flag if rgb_flag is not None else cv2.IMREAD_COLOR)
-    if img is None or img.ndim != 3 or img.shape[:2] != (h, w):
+    if scale not in _REDUCED_BITS:
+        raise ValueError(f"JPEG scale must be 1, 2, 4 or 8, got {scale}")
+    img = cv2.imdecode(buf, (rgb_flag if rgb_flag is not None else cv2.IMREAD_COLOR) | _REDUCED_BITS[scale])
+    tol = 0 if scale == 1 else 1  # a reduced odd size rounds either way
+    if img is None or img.ndim != 3 or abs(img.shape[0] - h / scale) > tol or abs(img.shape[1] - w / scale) > tol:
         raise ProtocolError("invalid image", f"{part}: the JPEG could not be decoded (truncated or corrupt)", 400)
     return img if rgb_flag is not None else cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 

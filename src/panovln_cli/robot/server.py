@@ -29,6 +29,7 @@ from .protocol import (
     ResetResponse,
     check_jpeg,
     decode_jpeg,
+    jpeg_scale,
     parse_bool,
 )
 from .service import PlanService
@@ -233,18 +234,19 @@ async def _plan(request: Any, svc: PlanService, lim: _Limits) -> Any:
     data = await image_part.read()
     frame_data = [await f.read() for f in frame_parts]
     names = [f"'frames' part {k} (0-based, oldest first)" for k in range(len(frame_data))]
-    check_jpeg(data, lim.max_pixels)  # every header (image, then frames) before any pixel is decoded
-    for blob, name in zip(frame_data, names):
-        check_jpeg(blob, lim.max_pixels, name)
+    size = check_jpeg(data, lim.max_pixels)  # every header (image, then frames) before any pixel is decoded
+    frame_sizes = [check_jpeg(blob, lim.max_pixels, name) for blob, name in zip(frame_data, names)]
 
     def decode_and_plan() -> Any:  # one thread hop
         from ..erp import resize
 
         # each frame is shrunk to the history size as soon as it is decoded: one full-size frame
-        # in memory at a time, whatever the count (service.plan's own resize is then a no-op)
-        frames = [resize(decode_jpeg(blob, lim.max_pixels, name), *svc.history_size)
-                  for blob, name in zip(frame_data, names)]
-        return svc.plan(req, decode_jpeg(data, lim.max_pixels), frames)
+        # in memory at a time, whatever the count (service.plan's own resize is then a no-op); with
+        # robot.decode_reduced each JPEG is decoded at the smallest scale that covers what the policy needs
+        hist = svc.history_size if svc.decode_need is not None else None
+        frames = [resize(decode_jpeg(blob, lim.max_pixels, name, jpeg_scale(*fs, hist)), *svc.history_size)
+                  for blob, name, fs in zip(frame_data, names, frame_sizes)]
+        return svc.plan(req, decode_jpeg(data, lim.max_pixels, scale=jpeg_scale(*size, svc.decode_need)), frames)
 
     resp = await run_in_threadpool(decode_and_plan)
     return resp.model_dump(exclude_none=True)

@@ -110,6 +110,24 @@ class Session:
     last_used: float = field(default_factory=time.monotonic)
 
 
+def decode_need(policy: Any, cfg: Any) -> tuple[int, int] | None:
+    """The largest (W, H) the policy resizes a received panorama to — its current ERP, its history ERP and
+    an RGB geometry encoder's input (``render_size``) — which a reduced JPEG decode must still cover;
+    ``None`` (decode at full size) with ``robot.decode_reduced`` off or perspective observations (views
+    sampled from the full panorama)."""
+    from ..config.sections.policy import PolicyConfig
+
+    pol = getattr(policy, "cfg", None)
+    pol = pol if isinstance(pol, PolicyConfig) else cfg.policy  # a checkpoint's own sizes where it has them
+    if not getattr(cfg.robot, "decode_reduced", False) or pol.observation != "erp":
+        return None
+    sizes = [tuple(pol.current_erp_size), tuple(pol.history_erp_size)]
+    render = getattr(policy, "render_size", None)
+    if render:
+        sizes.append(tuple(render))
+    return max(int(w) for w, _ in sizes), max(int(h) for _, h in sizes)
+
+
 class PlanService:
     """Holds one loaded policy and the per-session frame histories; one (batched) model call at a time."""
 
@@ -126,6 +144,7 @@ class PlanService:
         pol = cfg.policy
         size = pol.history_erp_size if pol.observation == "erp" else pol.current_erp_size  # perspective: sampled later
         self.history_size = tuple(int(v) for v in size)
+        self.decode_need = decode_need(policy, cfg)
         self._sessions: OrderedDict[str, Session] = OrderedDict()
         self._trials = itertools.count(1)
         self._model_lock = threading.Lock()  # serialises policy calls (one GPU, one model)

@@ -46,6 +46,9 @@ class RobotConfig(Section):
                            "policy call (1: one call per request, no batching)")
     batch_wait_ms: float = Field(5.0, ge=0, le=1000, description="how long a batch waits, from its first "
                                  "request's arrival, for more requests before its call starts")
+    decode_reduced: bool = Field(True, description="decode each JPEG at the largest 1/2, 1/4 or 1/8 scale that still "
+                                 "covers the largest size the policy resizes it to (libjpeg's DCT-domain "
+                                 "reduction, about half the decoding work); false: always at full size")
     # client
     server_url: str = "http://127.0.0.1:8765"
     request_timeout_s: float = Field(10.0, gt=0, description="a slower response aborts the trial")
