@@ -6,11 +6,11 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from test_decoding import _prompts  # noqa: E402  (tests/policy is on sys.path)
+
 from panovln_cli.policy.backbone import build_tiny_backbone  # noqa: E402
 from panovln_cli.policy.decode_step import TextDecodeStep, fast_step_supported  # noqa: E402
 from panovln_cli.policy.decoding import cache_kwarg, collate_prefills, output_cache  # noqa: E402
-
-from test_decoding import _prompts  # noqa: E402  (tests/policy is on sys.path)
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
