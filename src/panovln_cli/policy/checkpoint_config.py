@@ -51,6 +51,8 @@ def checkpoint_policy_config(path: str, runtime: PolicyConfig | None = None) -> 
             data["stop_verifier_threshold"] = runtime.stop_verifier_threshold
             data["stop_verifier_confirm"] = runtime.stop_verifier_confirm
             data["stop_verifier_confirm_q"] = runtime.stop_verifier_confirm_q
+        if runtime.ensemble:  # networks decoded in lockstep with this one: run time too
+            data["ensemble"] = list(runtime.ensemble)
         if runtime.geometry.range_from_rgb:  # where the depth encoder's range comes from: run time too
             data["geometry"] = {**dict(data.get("geometry") or {}), "range_from_rgb": runtime.geometry.range_from_rgb}
     try:

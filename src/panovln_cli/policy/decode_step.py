@@ -1,4 +1,4 @@
-"""One cached single-token decoding forward through the language model alone (issue 15).
+"""One network's side of batched single-token decoding: its prefill and cached decoding steps (issue 15).
 
 A decoding step of :func:`.decoding.greedy_decode_batch` feeds one action token per sample after the
 KV cache. Through the full ``…ForConditionalGeneration`` it pays, at every step, for the multimodal
@@ -19,6 +19,7 @@ windows, another architecture) takes the full forward.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 FAST_LAYER_TYPES = frozenset({"full_attention", "linear_attention"})  # linear: Qwen3.5's Gated DeltaNet
@@ -77,3 +78,73 @@ class TextDecodeStep:
         out = self.lm(inputs_embeds=self.embed(ids), attention_mask=self.next_mask(), position_ids=position_ids,
                       use_cache=True, **{self.kw: cache})
         return self.head(out.last_hidden_state[:, -1]), output_cache(out)
+
+
+class DecodeStream:
+    """One network's side of a batched single-token decode: its prefill, KV cache, padding mask and
+    M-RoPE positions; :meth:`feed` appends the chosen words and returns the next log-probs (B, V)."""
+
+    def __init__(self, model: Any, prefills: list[dict[str, Any]], horizon: int, pad_token_id: int,
+                 prefixes: Sequence[Any] | None = None):
+        import torch
+
+        from .decoding import _log_softmax, _rope_deltas, cache_kwarg, collate_prefills, output_cache
+
+        self.model, self.kw = model, cache_kwarg(model)
+        if prefixes is not None:
+            from .prefix_cache import prefill_with_prefixes
+
+            out, full_mask, lengths = prefill_with_prefixes(model, prefills, prefixes, pad_token_id, self.kw)
+            padded = not bool(full_mask.all())
+            batch = {"attention_mask": full_mask,
+                     "position_ids": torch.stack([p["position_ids"].amax(dim=2)[:, 0] for p in prefills], dim=1)
+                     .unsqueeze(2)}  # (3, B, 1): each sample's largest position, all _rope_deltas reads
+        else:
+            batch, lengths = collate_prefills(prefills, pad_token_id)
+            padded = bool((lengths != lengths.max()).any())
+            out = model(**batch, use_cache=True, logits_to_keep=1)
+        self.b = b = int(lengths.shape[0])
+        self.cache = output_cache(out)
+        self.logp = _log_softmax(out.logits[:, -1])
+        self.deltas = _rope_deltas(model, batch, lengths)
+        # next position of each sample: its real length plus its M-RoPE delta (what the model's own
+        # incremental path computes from the cache length, which padding would shift)
+        pos = lengths.to(out.logits.device).view(b, 1)
+        if self.deltas is not None:
+            pos = pos + self.deltas.to(out.logits.device).view(-1, 1).expand(b, 1)
+        self.pos = pos
+        self.mask = batch["attention_mask"] if padded else None
+        self.fast = TextDecodeStep(model, self.mask, horizon) if fast_step_supported(model) else None
+
+    def feed(self, nxt: Any, i: int) -> Any:
+        """Feed the words chosen at position ``i`` ((B, 1) ids); the log-probs of position i + 1."""
+        import torch
+
+        from .decoding import _log_softmax, output_cache
+
+        b = self.b
+        positions = None if self.deltas is None else (self.pos + i).view(1, b, 1).expand(3, b, 1)
+        if self.fast is not None:  # the language model alone, masks ready-made (:mod:`.decode_step`)
+            logits, self.cache = self.fast(nxt, self.cache, positions)
+        else:
+            step_kw: dict[str, Any] = {self.kw: self.cache}
+            if positions is not None:
+                step_kw["position_ids"] = positions
+            if self.mask is not None:
+                self.mask = torch.cat([self.mask, self.mask.new_ones((b, 1))], dim=1)
+                step_kw["attention_mask"] = self.mask
+            out = self.model(input_ids=nxt, use_cache=True, logits_to_keep=1, **step_kw)
+            self.cache, logits = output_cache(out), out.logits[:, -1]
+        self.logp = _log_softmax(logits)
+        return self.logp
+
+
+def mixture_scores(scores: Sequence[Any]) -> Any:
+    """The ensemble's word scores at one position: the log of the mean of each network's q (Eq. 2) over the
+    four words; one network's scores are returned as they are (so its plans are unchanged)."""
+    import torch
+
+    if len(scores) == 1:
+        return scores[0]
+    q = torch.stack([torch.softmax(sc.double(), dim=1) for sc in scores]).mean(dim=0)
+    return torch.log(q).to(scores[0].dtype)

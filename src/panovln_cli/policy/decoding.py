@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..actions import ACTIONS, action_uncertainty, normalise_over_actions
-from .decode_step import TextDecodeStep, fast_step_supported
+from .decode_step import DecodeStream, mixture_scores
 from .stop_rules import confirm_stop, gate_stop  # noqa: F401  (gate_stop: part of this module's API)
 
 
@@ -153,7 +153,9 @@ def greedy_decode(model: Any, prefill: dict[str, Any], vocab: ActionVocabulary, 
 def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: ActionVocabulary, horizon: int,
                         pad_token_id: int = 0, prefixes: Sequence[Any] | None = None,
                         min_stop_q: float | Sequence[float] = 0.0,
-                        first_stop_q: Sequence[float] | None = None) -> list[DecodeResult]:
+                        first_stop_q: Sequence[float] | None = None,
+                        members: Sequence[tuple[Any, Sequence[dict[str, Any]], Sequence[Any] | None]] = (),
+                        ) -> list[DecodeResult]:
     """:func:`greedy_decode` of several prompts at once: one left-padded prefill and one forward per
     position for the whole batch (single-token action words; each sample gets the result it would get
     alone, within float tolerance). Multi-token words are decoded one sample at a time.
@@ -164,7 +166,8 @@ def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: A
     ``min_stop_q`` > 0: a ``stop`` whose q is below it is replaced by the best other word (:func:`gate_stop`;
     0 = plain greedy, the paper); one value for all prompts or one per prompt. ``first_stop_q``: one value
     per prompt, the q of ``stop`` at the first position from which it is chosen (:func:`confirm_stop`;
-    None = plain greedy)."""
+    None = plain greedy). ``members``: (model, prefills, prefixes) of other networks (``policy.ensemble``) whose
+    q is averaged with this model's at every position (single-token words only)."""
     if not prefills:
         return []
     if first_stop_q is not None:
@@ -176,13 +179,18 @@ def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: A
         if len(min_stop_q) != len(prefills):
             raise ValueError(f"min_stop_q has {len(min_stop_q)} values for {len(prefills)} prompts")
     per = min_stop_q if isinstance(min_stop_q, list) else [min_stop_q] * len(prefills)
-    if not vocab.single_token or (len(prefills) > 1 and not hasattr(getattr(model, "model", None), "rope_deltas")):
+    members = [(m, list(p), None if px is None or any(x is None for x in px) else px) for m, p, px in members]
+    one_by_one = not vocab.single_token or (len(prefills) > 1 and not hasattr(getattr(model, "model", None),
+                                                                              "rope_deltas"))
+    if members and one_by_one:
+        raise ValueError("an ensemble (policy.ensemble) needs action words of one token each and M-RoPE models")
+    if one_by_one:
         firsts = first_stop_q or [None] * len(prefills)
         return [_greedy_decode_one(model, p, vocab, horizon, q, f) for p, q, f in zip(prefills, per, firsts)]
     if prefixes is not None and (len(prefixes) != len(prefills) or any(p is None for p in prefixes)):
         prefixes = None
     return _greedy_decode_single_token(model, list(prefills), vocab, horizon, pad_token_id, prefixes, min_stop_q,
-                                       first_stop_q)
+                                       first_stop_q, members)
 
 
 def collate_prefills(prefills: Sequence[dict[str, Any]], pad_token_id: int = 0) -> tuple[dict[str, Any], Any]:
@@ -240,46 +248,29 @@ def _concat_encoder_outputs(outputs: Sequence[dict[str, Any]]) -> dict[str, Any]
 def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], vocab: ActionVocabulary,
                                 horizon: int, pad_token_id: int, prefixes: Sequence[Any] | None = None,
                                 min_stop_q: float | list[float] = 0.0,
-                                first_stop_q: list[float] | None = None) -> list[DecodeResult]:
+                                first_stop_q: list[float] | None = None,
+                                members: Sequence[tuple[Any, list[dict[str, Any]], Sequence[Any] | None]] = (),
+                                ) -> list[DecodeResult]:
     """All four words are one token: each position is one batched forward; scores, argmax and the next
-    tokens stay tensors (no per-step Python over the batch)."""
+    tokens stay tensors (no per-step Python over the batch). ``members``: (model, prefills, prefixes) of
+    other networks decoded in lockstep (``policy.ensemble``): each position's choice follows the mean of
+    their q and this model's (:func:`mixture_scores`) and is fed to every network."""
     import torch
 
     t0 = time.perf_counter()
-    kw = cache_kwarg(model)
     with torch.inference_mode():
-        if prefixes is not None:
-            from .prefix_cache import prefill_with_prefixes
-
-            out, full_mask, lengths = prefill_with_prefixes(model, prefills, prefixes, pad_token_id, kw)
-            padded = not bool(full_mask.all())
-            batch = {"attention_mask": full_mask,
-                     "position_ids": torch.stack([p["position_ids"].amax(dim=2)[:, 0] for p in prefills], dim=1)
-                     .unsqueeze(2)}  # (3, B, 1): each sample's largest position, all _rope_deltas reads
-        else:
-            batch, lengths = collate_prefills(prefills, pad_token_id)
-            padded = bool((lengths != lengths.max()).any())
-            out = model(**batch, use_cache=True, logits_to_keep=1)
-        b = int(lengths.shape[0])
-        device = out.logits.device
-        cache = output_cache(out)
-        logp = _log_softmax(out.logits[:, -1])
+        streams = [DecodeStream(model, prefills, horizon, pad_token_id, prefixes)]
+        streams += [DecodeStream(m, p, horizon, pad_token_id, px) for m, p, px in members]
+        b = streams[0].b
+        device = streams[0].logp.device
         t1 = time.perf_counter()
-        deltas = _rope_deltas(model, batch, lengths)
-        # next position of each sample: its real length plus its M-RoPE delta (what the model's own
-        # incremental path computes from the cache length, which padding would shift)
-        pos = lengths.to(device).view(b, 1)
-        if deltas is not None:
-            pos = pos + deltas.to(device).view(-1, 1).expand(b, 1)
-        mask = batch["attention_mask"] if padded else None
         cand = [torch.tensor([c[0] for c in vocab.candidates(i)], dtype=torch.long, device=device)
                 for i in range(min(horizon, 2))]
         rows, choices = [], []
         forwards = 1
-        fast = TextDecodeStep(model, mask, horizon) if fast_step_supported(model) else None
         for i in range(horizon):
             ids_i = cand[min(i, 1)]
-            scores = logp.index_select(1, ids_i)  # (B, 4)
+            scores = mixture_scores([s.logp.index_select(1, ids_i) for s in streams])  # (B, 4)
             rows.append(scores)
             choice = gate_stop(scores, scores.argmax(dim=1), min_stop_q)
             if i == 0:
@@ -288,19 +279,8 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
             if i == horizon - 1:
                 break
             nxt = ids_i[choice].view(b, 1)
-            positions = None if deltas is None else (pos + i).view(1, b, 1).expand(3, b, 1)
-            if fast is not None:  # the language model alone, masks ready-made (:mod:`.decode_step`)
-                logits, cache = fast(nxt, cache, positions)
-            else:
-                step_kw: dict[str, Any] = {kw: cache}
-                if positions is not None:
-                    step_kw["position_ids"] = positions
-                if mask is not None:
-                    mask = torch.cat([mask, mask.new_ones((b, 1))], dim=1)
-                    step_kw["attention_mask"] = mask
-                out = model(input_ids=nxt, use_cache=True, logits_to_keep=1, **step_kw)
-                cache, logits = output_cache(out), out.logits[:, -1]
-            logp = _log_softmax(logits)
+            for s in streams:
+                s.feed(nxt, i)
             forwards += 1
     t2 = time.perf_counter()
     scores_all = torch.stack(rows, dim=1).double().cpu().numpy()  # (B, H, 4)

@@ -102,6 +102,11 @@ class PanoVLNPolicy:
             from .stop_verifier import load_stop_verifier
 
             self.verifier = load_stop_verifier(cfg, self)
+        self.members: list[PanoVLNPolicy] = []  # policy.ensemble: decoded in lockstep with this network
+        if cfg.ensemble:
+            from .ensemble import load_ensemble
+
+            self.members = load_ensemble(cfg, self)
         if cfg.observation == "perspective" and network.uses_geometry:
             log.info("perspective mode: geometry fusion is off (it aligns ERP features)")
 
@@ -189,6 +194,8 @@ class PanoVLNPolicy:
         self.calls = 0
         if self.verifier is not None:
             self.verifier.reset(episode, sim)
+        for m in self.members:
+            m.reset(episode, sim)
 
     @property
     def pad_token_id(self) -> int:
@@ -354,9 +361,14 @@ class PanoVLNPolicy:
 
                 prefixes = [self.prefixes.lookup(net.vlm, episode_key(s["inp"].episode_id), p)
                             for s, p in zip(samples, prefills)]
+            members = []
+            if self.members:
+                from .ensemble import member_decoder_inputs
+
+                members = [member_decoder_inputs(m, inputs) for m in self.members]
             results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
                                           pad_token_id=self.pad_token_id, prefixes=prefixes,
-                                          min_stop_q=stop_q, first_stop_q=first_stop_q)
+                                          min_stop_q=stop_q, first_stop_q=first_stop_q, members=members)
         self.calls += len(inputs)
         end = time.perf_counter()
         plans = []

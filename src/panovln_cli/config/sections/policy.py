@@ -123,6 +123,10 @@ class PolicyConfig(Section):
                                                 "be >= stop_verifier_threshold)")
     stop_verifier_confirm_q: float = Field(0.1, gt=0, lt=1, description="the navigator's least q(stop) (Eq. 2, "
                                            "first position) for policy.stop_verifier_confirm to stop")
+    ensemble: list[str] = Field([], description="other checkpoints decoded in lockstep with this one: at every "
+                                "position each network's q over the four actions (Eq. 2) is computed on its own "
+                                "inputs and the plan follows their mean (the chosen word is fed to all); a "
+                                "run-time setting that overrides the checkpoint's, off in the paper presets ([])")
     geometry: GeometryConfig = GeometryConfig()
     progress_head: bool = Field(False, description="an auxiliary linear head on the hidden state that predicts "
                                 "the first action, trained to estimate route progress (train.progress_weight); a "

@@ -1,0 +1,68 @@
+"""An ensemble of navigators (``policy.ensemble``): other checkpoints decoded in lockstep with the policy.
+
+Every call, each member prepares, encodes and prefills the same inputs as the policy on its own
+network (its own history and prompt caches, per episode), and decoding follows, at every position,
+the mean of the networks' q over the four actions (Eq. 2); the chosen word is fed to every network
+(:func:`.decode_step.mixture_scores`). The plan's q is that mean, so CGE reads the ensemble's
+uncertainty. Members are independently trained checkpoints with the policy's horizon and action
+words (e.g. the same recipe from another ``policy.seed``). An evaluation-time lever, off in the paper
+presets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from ..errors import ConfigError
+
+
+def load_ensemble(cfg: Any, navigator: Any) -> list[Any]:
+    """The member policies of ``cfg.ensemble``, with the navigator's run-time settings (device, threads,
+    range network), checked: same horizon and action words, no input the navigator's calls lack."""
+    from .model import PanoVLNPolicy
+
+    runtime = cfg.model_copy(update={"ensemble": [], "stop_verifier": None, "stop_min_confidence": None,
+                                     "stop_verifier_confirm": None})
+    members = []
+    for k, path in enumerate(cfg.ensemble):
+        where = f"policy.ensemble[{k}]"
+        member = PanoVLNPolicy.from_pretrained(str(path), runtime=runtime)
+        if member.horizon != navigator.horizon:
+            raise ConfigError(f"the ensemble member {path} decodes H = {member.horizon} words, this policy "
+                              f"{navigator.horizon}", where=where, fix="use members trained with the same horizon")
+        if member.vocab != navigator.vocab:
+            raise ConfigError(f"the ensemble member {path} encodes the action words with other token ids",
+                              where=where, fix="use members with the policy's tokenizer (the same backbone)")
+        if member.needs_depth and not navigator.needs_depth:
+            raise ConfigError(f"the ensemble member {path} reads simulator depth, which this policy's calls do "
+                              "not carry", where=where,
+                              fix="use members with the policy's geometry input, or set "
+                                  "policy.geometry.range_from_rgb")
+        if member.render_size != navigator.render_size:
+            raise ConfigError(f"the ensemble member {path} wants its panoramas rendered at {member.render_size}, "
+                              f"this policy at {navigator.render_size}", where=where,
+                              fix="use members with the policy's geometry encoder")
+        members.append(member)
+    return members
+
+
+def member_decoder_inputs(member: Any, inputs: Sequence[Any]) -> tuple[Any, list[dict], list | None]:
+    """(model, prefills, prefixes) of one member for a batch of inputs, its caches kept per episode."""
+    import torch
+
+    from .history_cache import episode_key
+    from .model import torch_threads
+
+    member._keep_buckets(len(inputs))
+    samples = [member._prepare(inp) for inp in inputs]
+    member._encode(samples)
+    with torch.inference_mode(), torch_threads(member.cpu_threads):
+        member._fuse_geometry(samples)
+        prefills = member._prefills(samples)
+    prefixes = None
+    if member.prefixes is not None:
+        prefixes = [member.prefixes.lookup(member.network.vlm, episode_key(s["inp"].episode_id), p)
+                    for s, p in zip(samples, prefills)]
+    member.calls += len(inputs)
+    return member.network.vlm, prefills, prefixes
