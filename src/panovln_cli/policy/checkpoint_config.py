@@ -13,7 +13,8 @@ from .network_build import POLICY_FILE
 
 FORMAT = "panovln-policy"
 VERSION = 1
-RUNTIME_FIELDS = ("device", "dtype", "attn_implementation", "history_cache", "prefix_cache", "cpu_threads")
+RUNTIME_FIELDS = ("device", "dtype", "attn_implementation", "history_cache", "prefix_cache", "cpu_threads",
+                  "mirror_tta")
 
 
 def _not_a_checkpoint(path: str) -> DataError:

@@ -20,7 +20,7 @@ windows, another architecture) takes the full forward.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 FAST_LAYER_TYPES = frozenset({"full_attention", "linear_attention"})  # linear: Qwen3.5's Gated DeltaNet
 
@@ -80,13 +80,27 @@ class TextDecodeStep:
         return self.head(out.last_hidden_state[:, -1]), output_cache(out)
 
 
+class StreamInputs(NamedTuple):
+    """One more network (or view) decoded in lockstep: its model, prefills, prompt-prefix caches and the
+    action permutation under which its words are read (``None``: the words as they are; the mirror view
+    reads ``left`` as ``right``, :data:`.mirror.MIRROR_ACTIONS`)."""
+
+    model: Any
+    prefills: Sequence[dict[str, Any]]
+    prefixes: Sequence[Any] | None = None
+    perm: Sequence[int] | None = None
+
+
 class DecodeStream:
     """One network's side of a batched single-token decode: its prefill, KV cache, padding mask and
-    M-RoPE positions; :meth:`feed` appends the chosen words and returns the next log-probs (B, V)."""
+    M-RoPE positions; :meth:`feed` appends the chosen words and returns the next log-probs (B, V).
+    ``perm``: this stream's word for action ``a`` is the token of action ``perm[a]`` (:meth:`words`)."""
 
     def __init__(self, model: Any, prefills: list[dict[str, Any]], horizon: int, pad_token_id: int,
-                 prefixes: Sequence[Any] | None = None):
+                 prefixes: Sequence[Any] | None = None, perm: Sequence[int] | None = None):
         import torch
+
+        self.perm = None if perm is None else torch.tensor(list(perm), dtype=torch.long)
 
         from .decoding import _log_softmax, _rope_deltas, cache_kwarg, collate_prefills, output_cache
 
@@ -115,6 +129,10 @@ class DecodeStream:
         self.pos = pos
         self.mask = batch["attention_mask"] if padded else None
         self.fast = TextDecodeStep(model, self.mask, horizon) if fast_step_supported(model) else None
+
+    def words(self, ids: Any) -> Any:
+        """This stream's token of each action (ACTIONS order) from the action words' ids."""
+        return ids if self.perm is None else ids[self.perm.to(ids.device)]
 
     def feed(self, nxt: Any, i: int) -> Any:
         """Feed the words chosen at position ``i`` ((B, 1) ids); the log-probs of position i + 1."""

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..actions import ACTIONS, action_uncertainty, normalise_over_actions
-from .decode_step import DecodeStream, mixture_scores
+from .decode_step import DecodeStream, StreamInputs, mixture_scores
 from .stop_rules import confirm_stop, gate_stop  # noqa: F401  (gate_stop: part of this module's API)
 
 
@@ -154,7 +154,7 @@ def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: A
                         pad_token_id: int = 0, prefixes: Sequence[Any] | None = None,
                         min_stop_q: float | Sequence[float] = 0.0,
                         first_stop_q: Sequence[float] | None = None,
-                        members: Sequence[tuple[Any, Sequence[dict[str, Any]], Sequence[Any] | None]] = (),
+                        members: Sequence[StreamInputs] = (),
                         ) -> list[DecodeResult]:
     """:func:`greedy_decode` of several prompts at once: one left-padded prefill and one forward per
     position for the whole batch (single-token action words; each sample gets the result it would get
@@ -166,8 +166,9 @@ def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: A
     ``min_stop_q`` > 0: a ``stop`` whose q is below it is replaced by the best other word (:func:`gate_stop`;
     0 = plain greedy, the paper); one value for all prompts or one per prompt. ``first_stop_q``: one value
     per prompt, the q of ``stop`` at the first position from which it is chosen (:func:`confirm_stop`;
-    None = plain greedy). ``members``: (model, prefills, prefixes) of other networks (``policy.ensemble``) whose
-    q is averaged with this model's at every position (single-token words only)."""
+    None = plain greedy). ``members``: other networks (``policy.ensemble``) or views (``policy.mirror_tta``)
+    whose q is averaged with this model's at every position (:class:`.decode_step.StreamInputs`;
+    single-token words only)."""
     if not prefills:
         return []
     if first_stop_q is not None:
@@ -179,7 +180,9 @@ def greedy_decode_batch(model: Any, prefills: Sequence[dict[str, Any]], vocab: A
         if len(min_stop_q) != len(prefills):
             raise ValueError(f"min_stop_q has {len(min_stop_q)} values for {len(prefills)} prompts")
     per = min_stop_q if isinstance(min_stop_q, list) else [min_stop_q] * len(prefills)
-    members = [(m, list(p), None if px is None or any(x is None for x in px) else px) for m, p, px in members]
+    members = [StreamInputs(m.model, list(m.prefills),
+                            None if m.prefixes is None or any(x is None for x in m.prefixes) else m.prefixes, m.perm)
+               for m in members]
     one_by_one = not vocab.single_token or (len(prefills) > 1 and not hasattr(getattr(model, "model", None),
                                                                               "rope_deltas"))
     if members and one_by_one:
@@ -249,18 +252,18 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
                                 horizon: int, pad_token_id: int, prefixes: Sequence[Any] | None = None,
                                 min_stop_q: float | list[float] = 0.0,
                                 first_stop_q: list[float] | None = None,
-                                members: Sequence[tuple[Any, list[dict[str, Any]], Sequence[Any] | None]] = (),
-                                ) -> list[DecodeResult]:
+                                members: Sequence[StreamInputs] = ()) -> list[DecodeResult]:
     """All four words are one token: each position is one batched forward; scores, argmax and the next
-    tokens stay tensors (no per-step Python over the batch). ``members``: (model, prefills, prefixes) of
-    other networks decoded in lockstep (``policy.ensemble``): each position's choice follows the mean of
-    their q and this model's (:func:`mixture_scores`) and is fed to every network."""
+    tokens stay tensors (no per-step Python over the batch). ``members``: other networks or views decoded in
+    lockstep: each position's choice follows the mean of their q and this model's (:func:`mixture_scores`)
+    and is fed to every stream, as its own word (:meth:`.decode_step.DecodeStream.words`)."""
     import torch
 
     t0 = time.perf_counter()
     with torch.inference_mode():
         streams = [DecodeStream(model, prefills, horizon, pad_token_id, prefixes)]
-        streams += [DecodeStream(m, p, horizon, pad_token_id, px) for m, p, px in members]
+        streams += [DecodeStream(m.model, list(m.prefills), horizon, pad_token_id, m.prefixes, m.perm)
+                    for m in members]
         b = streams[0].b
         device = streams[0].logp.device
         t1 = time.perf_counter()
@@ -270,7 +273,7 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
         forwards = 1
         for i in range(horizon):
             ids_i = cand[min(i, 1)]
-            scores = mixture_scores([s.logp.index_select(1, ids_i) for s in streams])  # (B, 4)
+            scores = mixture_scores([s.logp.index_select(1, s.words(ids_i)) for s in streams])  # (B, 4)
             rows.append(scores)
             choice = gate_stop(scores, scores.argmax(dim=1), min_stop_q)
             if i == 0:
@@ -278,9 +281,8 @@ def _greedy_decode_single_token(model: Any, prefills: list[dict[str, Any]], voca
             choices.append(choice)
             if i == horizon - 1:
                 break
-            nxt = ids_i[choice].view(b, 1)
             for s in streams:
-                s.feed(nxt, i)
+                s.feed(s.words(ids_i)[choice].view(b, 1), i)
             forwards += 1
     t2 = time.perf_counter()
     scores_all = torch.stack(rows, dim=1).double().cpu().numpy()  # (B, H, 4)

@@ -47,10 +47,12 @@ def load_ensemble(cfg: Any, navigator: Any) -> list[Any]:
     return members
 
 
-def member_decoder_inputs(member: Any, inputs: Sequence[Any]) -> tuple[Any, list[dict], list | None]:
-    """(model, prefills, prefixes) of one member for a batch of inputs, its caches kept per episode."""
+def member_decoder_inputs(member: Any, inputs: Sequence[Any], perm: Sequence[int] | None = None) -> Any:
+    """The :class:`.decode_step.StreamInputs` of one member (or of the policy itself on mirrored inputs,
+    with ``perm``) for a batch of inputs, its caches kept per episode."""
     import torch
 
+    from .decode_step import StreamInputs
     from .history_cache import episode_key
     from .model import torch_threads
 
@@ -64,5 +66,4 @@ def member_decoder_inputs(member: Any, inputs: Sequence[Any]) -> tuple[Any, list
     if member.prefixes is not None:
         prefixes = [member.prefixes.lookup(member.network.vlm, episode_key(s["inp"].episode_id), p)
                     for s, p in zip(samples, prefills)]
-    member.calls += len(inputs)
-    return member.network.vlm, prefills, prefixes
+    return StreamInputs(member.network.vlm, prefills, prefixes, perm)

@@ -196,6 +196,12 @@ class PanoVLNPolicy:
             self.verifier.reset(episode, sim)
         for m in self.members:
             m.reset(episode, sim)
+        if self.cfg.mirror_tta:  # the mirrored calls' own caches
+            from .mirror import mirror_key
+
+            self.cache.reset(mirror_key(episode))
+            if self.prefixes is not None:
+                self.prefixes.reset(mirror_key(episode))
 
     @property
     def pad_token_id(self) -> int:
@@ -361,11 +367,14 @@ class PanoVLNPolicy:
 
                 prefixes = [self.prefixes.lookup(net.vlm, episode_key(s["inp"].episode_id), p)
                             for s, p in zip(samples, prefills)]
-            members = []
-            if self.members:
-                from .ensemble import member_decoder_inputs
+            from .ensemble import member_decoder_inputs
 
-                members = [member_decoder_inputs(m, inputs) for m in self.members]
+            members = [member_decoder_inputs(m, inputs) for m in self.members]
+            if self.cfg.mirror_tta:  # the same network on the mirror image of each call
+                from .mirror import MIRROR_ACTIONS, mirror_input
+
+                self._keep_buckets(2 * len(inputs))
+                members.append(member_decoder_inputs(self, [mirror_input(i) for i in inputs], MIRROR_ACTIONS))
             results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
                                           pad_token_id=self.pad_token_id, prefixes=prefixes,
                                           min_stop_q=stop_q, first_stop_q=first_stop_q, members=members)

@@ -123,6 +123,10 @@ class PolicyConfig(Section):
                                                 "be >= stop_verifier_threshold)")
     stop_verifier_confirm_q: float = Field(0.1, gt=0, lt=1, description="the navigator's least q(stop) (Eq. 2, "
                                            "first position) for policy.stop_verifier_confirm to stop")
+    mirror_tta: bool = Field(False, description="left-right mirror test-time augmentation: each call is also "
+                             "decoded on its mirror image (panoramas flipped about the heading, 'left' and 'right' "
+                             "swapped in the instruction and in the action words) in lockstep, and the plan follows "
+                             "the mean of the two q; a run-time setting, off in the paper presets")
     ensemble: list[str] = Field([], description="other checkpoints decoded in lockstep with this one: at every "
                                 "position each network's q over the four actions (Eq. 2) is computed on its own "
                                 "inputs and the plan follows their mean (the chosen word is fed to all); a "
