@@ -294,9 +294,14 @@ def train_once(cfg: Any, out: Path, dist: DistInfo, dataset: Any, *, policy: Any
     from .trainer import Trainer
 
     uses_geo = bool(getattr(net, "uses_geometry", False))
+    tcfg = train_cfg or cfg.train
+    if tcfg.mirror_augment:  # every state and its mirror image (training/mirror_augment.py)
+        from .mirror_augment import MirrorAugmented
+
+        dataset = MirrorAugmented(dataset)
     collate = Collator(policy.backbone if hasattr(policy, "backbone") else net.backbone, cfg.policy, geometry=uses_geo)
     trainer = Trainer(model=net, dataset=dataset, collate=collate, loss_fn=make_policy_loss(cfg),
-                      train_cfg=train_cfg or cfg.train, out=out, dist=dist, device=dist.device,
+                      train_cfg=tcfg, out=out, dist=dist, device=dist.device,
                       progress=progress, save_model=policy, load_model=load_policy_weights(cfg),
                       curriculum=make_curriculum(cfg, dataset) if curriculum else None)
     return trainer.run(resume=resume)
@@ -334,6 +339,9 @@ def run_training(loaded: Any, out: str | Path, *, resume: bool = False, progress
     from .stop_region import check_stop_radius
 
     check_stop_radius(cfg)
+    from .mirror_augment import check_mirror_augment
+
+    check_mirror_augment(cfg)
     dist = init_distributed(cfg.policy.device)
     try:
         if dist.is_main:

@@ -71,6 +71,10 @@ class TrainConfig(Section):
                                   "competence sqrt-growing from curriculum_start to all samples; 0 = off (the paper)")
     curriculum_start: float = Field(0.25, gt=0, le=1, description="fraction of the samples (shortest routes "
                                     "first) open at step 0 of the curriculum")
+    mirror_augment: bool = Field(False, description="left-right mirror augmentation (training/mirror_augment.py): "
+                                 "every training state also appears as its mirror image — frames and range flipped "
+                                 "about the heading, 'left'/'right' swapped in the instruction and the target "
+                                 "actions — so each epoch holds both; off in the paper presets")
     recovery_rollouts: int = Field(0, ge=0, description="DART-style recovery data: noisy expert roll-outs per "
                                    "training episode, labelled by the expert (training/recovery.py); 0 = off")
     recovery_noise: float = Field(0.08, ge=0, lt=1, description="per-step probability of starting a burst of "
