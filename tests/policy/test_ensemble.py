@@ -100,3 +100,13 @@ def test_a_member_with_another_horizon_is_refused(tmp_path, members):
     with pytest.raises(ConfigError, match="H = 6") as ei:
         PanoVLNPolicy.from_pretrained(members[0], runtime=_cfg(f"policy.ensemble=[{tmp_path / 'h6'}]"))
     assert ei.value.where == "policy.ensemble[0]"
+
+
+def test_lockstep_decoding_needs_single_token_action_words(members, monkeypatch):
+    from panovln_cli.policy.decoding import ActionVocabulary
+
+    words = tuple((300 + 2 * i, 301 + 2 * i) for i in range(4))  # two tokens per word
+    monkeypatch.setattr(ActionVocabulary, "from_tokenizer", classmethod(lambda cls, tok: cls(words, words)))
+    with pytest.raises(ConfigError, match="one token each") as ei:
+        PanoVLNPolicy.from_pretrained(members[0], runtime=_cfg("policy.mirror_tta=true"))
+    assert ei.value.where == "policy.mirror_tta"

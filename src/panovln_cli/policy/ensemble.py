@@ -17,6 +17,17 @@ from typing import Any
 from ..errors import ConfigError
 
 
+def check_lockstep(policy: Any) -> None:
+    """Lockstep decoding (``policy.ensemble``, ``policy.mirror_tta``) needs one token per action word and
+    M-RoPE positions (the batched single-token decoder); refused at load time otherwise (exit 2)."""
+    vlm = policy.network.vlm
+    if not policy.vocab.single_token or not hasattr(getattr(vlm, "model", None), "rope_deltas"):
+        key = "policy.ensemble" if policy.cfg.ensemble else "policy.mirror_tta"
+        raise ConfigError(f"{key} decodes in lockstep, which needs action words of one token each and an M-RoPE "
+                          f"model; {policy.source} has neither or not both", where=key,
+                          fix="use a Qwen3.5 / Qwen3-VL / Qwen2.5-VL checkpoint with its own tokenizer, or turn it off")
+
+
 def load_ensemble(cfg: Any, navigator: Any) -> list[Any]:
     """The member policies of ``cfg.ensemble``, with the navigator's run-time settings (device, threads,
     range network), checked: same horizon and action words, no input the navigator's calls lack."""

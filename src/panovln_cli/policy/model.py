@@ -103,9 +103,10 @@ class PanoVLNPolicy:
 
             self.verifier = load_stop_verifier(cfg, self)
         self.members: list[PanoVLNPolicy] = []  # policy.ensemble: decoded in lockstep with this network
-        if cfg.ensemble:
-            from .ensemble import load_ensemble
+        if cfg.ensemble or cfg.mirror_tta:
+            from .ensemble import check_lockstep, load_ensemble
 
+            check_lockstep(self)
             self.members = load_ensemble(cfg, self)
         if cfg.observation == "perspective" and network.uses_geometry:
             log.info("perspective mode: geometry fusion is off (it aligns ERP features)")
