@@ -1,12 +1,13 @@
-"""An ensemble of navigators (``policy.ensemble``): other checkpoints decoded in lockstep with the policy.
+"""Lockstep decoding: an ensemble of navigators (``policy.ensemble``) and the mirror view (``policy.mirror_tta``).
 
 Every call, each member prepares, encodes and prefills the same inputs as the policy on its own
 network (its own history and prompt caches, per episode), and decoding follows, at every position,
 the mean of the networks' q over the four actions (Eq. 2); the chosen word is fed to every network
 (:func:`.decode_step.mixture_scores`). The plan's q is that mean, so CGE reads the ensemble's
 uncertainty. Members are independently trained checkpoints with the policy's horizon and action
-words (e.g. the same recipe from another ``policy.seed``). An evaluation-time lever, off in the paper
-presets.
+words (e.g. the same recipe from another ``policy.seed``). The mirror view (:mod:`.mirror`) is one more
+stream of the policy's own network on the mirrored calls, read through the left/right swap
+(:func:`lockstep_streams`). Evaluation-time levers, off in the paper presets.
 """
 
 from __future__ import annotations
@@ -78,3 +79,27 @@ def member_decoder_inputs(member: Any, inputs: Sequence[Any], perm: Sequence[int
         prefixes = [member.prefixes.lookup(member.network.vlm, episode_key(s["inp"].episode_id), p)
                     for s, p in zip(samples, prefills)]
     return StreamInputs(member.network.vlm, prefills, prefixes, perm)
+
+
+def lockstep_streams(policy: Any, inputs: Sequence[Any]) -> list[Any]:
+    """The extra decoding streams of a call: each ensemble member on the inputs, and with
+    ``policy.mirror_tta`` the policy itself on their mirror images (:mod:`.mirror`)."""
+    streams = [member_decoder_inputs(m, inputs) for m in policy.members]
+    if policy.cfg.mirror_tta:
+        from .mirror import MIRROR_ACTIONS, mirror_input
+
+        policy._keep_buckets(2 * len(inputs))  # the mirrored calls keep their own cache buckets
+        streams.append(member_decoder_inputs(policy, [mirror_input(i) for i in inputs], MIRROR_ACTIONS))
+    return streams
+
+
+def reset_lockstep(policy: Any, episode: Any = None, sim: Any = None) -> None:
+    """A new episode for the members, and for the mirrored calls' own history and prompt caches."""
+    for m in policy.members:
+        m.reset(episode, sim)
+    if policy.cfg.mirror_tta:
+        from .mirror import mirror_key
+
+        policy.cache.reset(mirror_key(episode))
+        if policy.prefixes is not None:
+            policy.prefixes.reset(mirror_key(episode))

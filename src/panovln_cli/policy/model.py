@@ -195,14 +195,10 @@ class PanoVLNPolicy:
         self.calls = 0
         if self.verifier is not None:
             self.verifier.reset(episode, sim)
-        for m in self.members:
-            m.reset(episode, sim)
-        if self.cfg.mirror_tta:  # the mirrored calls' own caches
-            from .mirror import mirror_key
+        if self.members or self.cfg.mirror_tta:
+            from .ensemble import reset_lockstep
 
-            self.cache.reset(mirror_key(episode))
-            if self.prefixes is not None:
-                self.prefixes.reset(mirror_key(episode))
+            reset_lockstep(self, episode, sim)
 
     @property
     def pad_token_id(self) -> int:
@@ -368,14 +364,9 @@ class PanoVLNPolicy:
 
                 prefixes = [self.prefixes.lookup(net.vlm, episode_key(s["inp"].episode_id), p)
                             for s, p in zip(samples, prefills)]
-            from .ensemble import member_decoder_inputs
+            from .ensemble import lockstep_streams
 
-            members = [member_decoder_inputs(m, inputs) for m in self.members]
-            if self.cfg.mirror_tta:  # the same network on the mirror image of each call
-                from .mirror import MIRROR_ACTIONS, mirror_input
-
-                self._keep_buckets(2 * len(inputs))
-                members.append(member_decoder_inputs(self, [mirror_input(i) for i in inputs], MIRROR_ACTIONS))
+            members = lockstep_streams(self, inputs)  # policy.ensemble, policy.mirror_tta
             results = greedy_decode_batch(net.vlm, prefills, self.vocab, self.horizon,
                                           pad_token_id=self.pad_token_id, prefixes=prefixes,
                                           min_stop_q=stop_q, first_stop_q=first_stop_q, members=members)
