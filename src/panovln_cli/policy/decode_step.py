@@ -15,6 +15,11 @@ ignore it, as they ignore a decoded token's mask anyway). Same logits, bit for b
 It is used only where that equivalence is known: the SDPA attention implementation and language
 models whose layers are full (or linear) attention; anything else (eager or flash attention, sliding
 windows, another architecture) takes the full forward.
+
+:class:`DecodeStream` is one network's state through a decode (prefill, cache, mask, M-RoPE positions,
+the step above); several streams decode in lockstep for ``policy.ensemble`` and ``policy.mirror_tta``
+(:class:`StreamInputs`, each reading the action words through its own permutation), their word scores
+combined by :func:`mixture_scores`.
 """
 
 from __future__ import annotations
