@@ -10,6 +10,7 @@ import subprocess
 from pathlib import Path
 
 import yaml
+
 from commands.test_cpu_paper import ROOT, _env, _stamps
 
 SCRIPT = ROOT / "commands" / "ensemble_mirror.sh"
