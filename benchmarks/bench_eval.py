@@ -47,13 +47,13 @@ def _run(loaded, out: Path):
     return dt, len(recs), steps, renders, res.summary
 
 
-def _batches(spec: str) -> list[int]:
+def _batches(spec: str, flag: str = "--policy-batch") -> list[int]:
     try:
         ks = sorted({int(x) for x in str(spec).split(",") if x.strip()})
     except ValueError:
         ks = []
     if not ks or ks[0] < 1:
-        raise SystemExit(f"--policy-batch: expected K or a comma list of batch sizes >= 1, got {spec!r}")
+        raise SystemExit(f"{flag}: expected N or a comma list of integers >= 1, got {spec!r}")
     return ks
 
 
@@ -82,7 +82,7 @@ def policy_batch(args) -> int:
 
     _register_looking_oracle()
     sizes = sorted({1, *_batches(args.policy_batch)})
-    workers = _batches(args.workers)
+    workers = _batches(args.workers, "--workers")
     common = ["cge.strategy=cge", "eval.fsync=false", f"bench.episodes={args.episodes or 8}"]
     if args.data:
         common.append(f"bench.synthetic_dir={args.data}")
