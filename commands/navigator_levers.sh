@@ -24,6 +24,12 @@
 #                with HOUSES and STEPS it is the capacity run on more data (not measured yet)
 #   goalroom     policy.goal_room_head=true train.goal_room_weight=1.0 (auxiliary: "am I inside the instruction's
 #                goal room?", labelled on every state from the house sidecar; benchmarks/stop_rooms.py is why)
+#   seedN        policy.seed=N (e.g. seed44): the recipe as shipped from another initialisation (same data and
+#                order) -- not a lever but the recipe's seed-to-seed spread, against which a lever's one-seed
+#                difference has to be read (the shipped navigator is seed 42)
+#
+# Two invocations may share OUT at once (e.g. LEVERS=seed44 and LEVERS=seed45, one core each): each writes
+# only its levers' directories, and OUT/behaviour.md is replaced whole (the last one to finish wins).
 #
 # Environment: OUT (default runs/levers), PRESET (smoke/train-tiny-depth-pos), STEPS (updates, 20000),
 # SELECT_STEPS (checkpoints evaluated, "14000 17000 20000"), WORKERS (eval processes, 2), EPISODES (per
@@ -59,7 +65,10 @@ lever_sets() {  # lever_sets NAME: the --set flags of one lever
     houses) echo "--set bench.synthetic_dir=$HOUSES_DIR --set bench.houses_train=$HOUSES" ;;
     wide) echo "--set policy.tiny_size.text_hidden=128" ;;
     goalroom) echo "--set policy.goal_room_head=true --set train.goal_room_weight=1.0" ;;
-    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses wide goalroom)" >&2; return 2 ;;
+    seed[0-9]*)
+      [[ ${1#seed} =~ ^[0-9]+$ ]] || { echo "navigator_levers: lever '$1': seedN needs a whole number N (e.g. seed44)" >&2; return 2; }
+      echo "--set policy.seed=${1#seed}" ;;
+    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses wide goalroom seedN)" >&2; return 2 ;;
   esac
 }
 
@@ -99,6 +108,7 @@ for name in $LEVERS; do
       --out "$OUT/$name/paired-$st" > /dev/null
   done
 done
-panovln metrics "${evals[@]}" --behaviour --format md --out "$OUT" > /dev/null
-mv "$OUT/metrics.md" "$OUT/behaviour.md"
+tmp=$(mktemp -d "$OUT/.behaviour.XXXXXX")  # own folder: a concurrent invocation never sees a half-written table
+panovln metrics "${evals[@]}" --behaviour --format md --out "$tmp" > /dev/null
+mv "$tmp/metrics.md" "$OUT/behaviour.md" && rmdir "$tmp"
 say "done: $OUT/behaviour.md and OUT/LEVER/paired-STEP/metrics.md (lever − baseline on val_dev)"

@@ -12,6 +12,8 @@ import json
 import subprocess
 from pathlib import Path
 
+import yaml
+
 from commands.test_cpu_paper import ROOT, _env, _stamps
 
 SCRIPT = ROOT / "commands" / "navigator_levers.sh"
@@ -79,3 +81,23 @@ def test_goalroom_lever_labels_the_real_houses_and_saves_its_head(tmp_path):
     assert (run / "final" / "goal_room_head.safetensors").is_file()
     step = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines() if '"step"' in line]
     assert any(r.get("event") == "step" and r["goal_room_bce"] > 0 for r in step)
+
+
+def test_seed_lever_trains_the_recipe_from_another_initialisation(tmp_path):
+    env = _env(tmp_path, LEVERS="seed44", STEPS="1", SELECT_STEPS="1", TRAIN_SETS=TINY_TRAIN_SETS)
+    env["BENCH_SETS"] += " --set bench.houses_val_dev=1"
+    res = _run(env)
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
+    out = Path(env["OUT"])
+    resolved = yaml.safe_load((out / "seed44" / "config.resolved.yaml").read_text())
+    assert resolved["policy"]["seed"] == 44 and resolved["seed"] == 42  # the init changes, the data order does not
+    assert (out / "seed44" / "eval-val_dev-1" / "summary.json").is_file()
+    assert "seed44/eval-val_dev-1 " in (out / "behaviour.md").read_text()
+    assert not list(out.glob(".behaviour.*"))  # the table's private folder is gone
+
+
+def test_seed_lever_needs_a_number(tmp_path):
+    env = _env(tmp_path, LEVERS="seed4x")
+    res = _run(env)
+    assert res.returncode == 2 and "seedN needs a whole number N" in res.stderr
+    assert not (Path(env["OUT"]) / "seed4x").exists()
