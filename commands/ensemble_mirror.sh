@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Issue 14's two training levers started on 2026-12-25 (results/levers/ensemble-mirror.md), resumable:
+# Issue 14's two training levers of 2026-12-25 (finished that day, both negative: results/levers/ensemble-mirror.md),
+# resumable:
 #   1. an independently initialised second navigator (the shipped recipe with policy.seed=43) for
 #      policy.ensemble with the shipped navigator;
 #   2. the shipped recipe with train.mirror_augment (every state also as its mirror image).
