@@ -28,7 +28,8 @@
 #                order) -- not a lever but the recipe's seed-to-seed spread, against which a lever's one-seed
 #                difference has to be read (the shipped navigator is seed 42)
 #
-# Two invocations may share OUT at once (e.g. LEVERS=seed44 and LEVERS=seed45, one core each): each writes
+# Two invocations may share OUT at once (e.g. LEVERS=seed44 and LEVERS=seed45, one core each: give each
+# OMP_NUM_THREADS=1, else the two oversubscribe the 2 cores and train ~3x slower): each writes
 # only its levers' directories, and OUT/behaviour.md is replaced whole (the last one to finish wins).
 #
 # Environment: OUT (default runs/levers), PRESET (smoke/train-tiny-depth-pos), STEPS (updates, 20000),

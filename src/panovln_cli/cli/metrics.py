@@ -35,6 +35,10 @@ def _write(out: str | None, fmt: str, text: str) -> None:
 @click.option("--paired", is_flag=True,
               help="A − B of OS/SR/SPL/nDTW/SDTW on the episode ids both runs hold, with a paired 95% bootstrap "
                    "interval: the first RUN against each later one (json: \"paired\")")
+@click.option("--seeds", "seed_groups", is_flag=True,
+              help="PATHS are recipes NAME=RUN[,RUN…], each run one seed (or repeat) of that recipe: the mean over "
+                   "its runs, each run's value, their spread and a 95% interval resampling runs and episodes; with "
+                   "--paired the first recipe minus each later one (json: \"recipes\", \"recipe_paired\")")
 @click.option("--resamples", type=click.IntRange(min=1), default=RESAMPLES, show_default=True,
               help="bootstrap resamples of the episodes")
 @click.option("--seed", type=click.IntRange(min=0), default=SEED, show_default=True, help="bootstrap seed")
@@ -46,8 +50,8 @@ def _write(out: str | None, fmt: str, text: str) -> None:
               help="with --compare, once per RUN in order: the paper row (id or label) the RUN reproduces; only "
                    "those rows are shown")
 @config_options()
-def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, resamples, seed, compare_table, paper_rows,
-            config, overrides, out) -> None:
+def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, seed_groups, resamples, seed, compare_table,
+            paper_rows, config, overrides, out) -> None:
     """Recompute NE/OS/SR/SPL/nDTW/SDTW of eval RUN directories from their records alone
     (columns in the paper's order, runs side by side), with 95% bootstrap intervals (episodes
     resampled, seeded), or Time/Speed/Wait/Pauses/Calls/Latency of robot trials with --realworld.
@@ -56,10 +60,12 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, resamples
     (then only the named rows are shown), else the row whose label equals the RUN's strategy label
     (e.g. 'Fixed: 6 actions'; every paper row is shown, runs without a row after them).
     --paired: the first RUN minus each later RUN on the episodes both hold.
+    --seeds: PATHS are recipes NAME=RUN,RUN… (runs of one recipe from different seeds); one training run
+    is one draw of its recipe, so compare recipes, not runs, where seeds disagree.
 
     --out DIR also writes the output to DIR/metrics.<md|csv|json|tex>; -c/--set eval.dtw=… and
     eval.metrics_tolerance=… set the DTW method and the tolerance of the check."""
-    _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows)
+    _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows, seed_groups, behaviour)
     loaded = load(config, overrides)
     cfg = loaded.config
     if realworld:
@@ -69,6 +75,10 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, resamples
     from ..metrics.intervals import Bootstrap
     from ..metrics.recompute import dtw_choice
 
+    if seed_groups:
+        _recipes(paths, dtw_choice(loaded, dtw), cfg.eval.metrics_tolerance, Bootstrap(resamples, seed), paired, fmt,
+                 out)
+        return
     checks = _recompute(paths, dtw_choice(loaded, dtw), cfg.eval.metrics_tolerance)
     report = _report(checks, Bootstrap(resamples, seed), ci, paired, compare_table, paper_rows)
     extra = _behaviour(paths, cfg.eval.success_distance_m, resamples, seed) if behaviour else None
@@ -81,12 +91,17 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, resamples
                              fix="see the warnings above; the records may have been edited")
 
 
-def _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows) -> None:
+def _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows, seed_groups, behaviour) -> None:
+    if seed_groups and (realworld or compare_table or behaviour):
+        raise click.UsageError("--seeds summarises eval runs by recipe: use it without --realworld, --compare and "
+                               "--behaviour")
+    if seed_groups and paired and len(paths) < 2:
+        raise click.UsageError("--seeds --paired needs two recipes or more: A=RUN,… B=RUN,… (A − B for each later)")
     if realworld and dtw is not None:
         raise click.UsageError("--dtw applies to eval runs, not to --realworld trials")
     if realworld and paired:
         raise click.UsageError("--paired compares eval runs episode by episode, not --realworld trials")
-    if paired and len(paths) < 2:
+    if paired and len(paths) < 2 and not seed_groups:
         raise click.UsageError("--paired needs two runs or more: RUN_A RUN_B … (A − B for each later run)")
     if paper_rows and not compare_table:
         raise click.UsageError("--row names the paper row of a RUN: use it with --compare TABLE")
@@ -132,6 +147,21 @@ def _report(checks, boot, ci: bool, paired: bool, compare_table: str | None, pap
     if compare_table:
         report.comparison = _comparison(compare_table, _our_rows(checks), paper_rows)
     return report
+
+
+def _recipes(specs, dtw, tolerance: float, boot, paired: bool, fmt: str, out: str | None) -> None:
+    from ..metrics.recipes import parse_group, recipe_comparison, recipe_summary, render_recipes
+
+    groups = [parse_group(s) for s in specs]
+    names = [n for n, _ in groups]
+    if len(set(names)) < len(names):
+        raise click.UsageError(f"--seeds: a recipe name is given twice ({', '.join(names)}); name each recipe once")
+    runs = {name: [(c.row.run, c.episodes) for c in _recompute(paths, dtw, tolerance)] for name, paths in groups}
+    summaries = [recipe_summary(n, runs[n], boot) for n in names]
+    pairs = [recipe_comparison(names[0], runs[names[0]], n, runs[n], boot) for n in names[1:]] if paired else []
+    text = render_recipes(summaries, pairs, boot, "md" if fmt == "table" else fmt)
+    click.echo(text, nl=False)
+    _write(out, fmt, text)
 
 
 def _our_rows(checks) -> list:
