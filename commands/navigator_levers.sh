@@ -24,6 +24,12 @@
 #                with HOUSES and STEPS it is the capacity run on more data (not measured yet)
 #   goalroom     policy.goal_room_head=true train.goal_room_weight=1.0 (auxiliary: "am I inside the instruction's
 #                goal room?", labelled on every state from the house sidecar; benchmarks/stop_rooms.py is why)
+#   routes       train.data=[synthetic:train, ROUTES_DIR]: the benchmark's training episodes plus decision-centric
+#                routes that `panovln build-data` samples in the same training houses (ROUTES_PER_HOUSE per house,
+#                template instructions with the decisions named, expert labels): the paper's data composition in
+#                miniature. Built once into ROUTES_DIR (default OUT/routes-data) from TRAIN_BENCH's training houses;
+#                data.min_branching_density=ROUTES_DENSITY (2.0: at the default 4.0 per 10 m, 1 of 600 candidate
+#                routes survives in these small houses, whose random routes have ~2 branching points per 10 m)
 #   seedN        policy.seed=N (e.g. seed44): the recipe as shipped from another initialisation (same data and
 #                order) -- not a lever but the recipe's seed-to-seed spread, against which a lever's one-seed
 #                difference has to be read (the shipped navigator is seed 42)
@@ -36,7 +42,9 @@
 # SELECT_STEPS (checkpoints evaluated, "14000 17000 20000"), WORKERS (eval processes, 2), EPISODES (per
 # evaluation, 0 = all 60 of val_dev), BENCH_SETS (--set flags for every call, e.g. another benchmark),
 # TRAIN_SETS (training only, e.g. a frame cache: --set train.frame_cache_dir=data/frames-train30), HOUSES and
-# HOUSES_DIR (the houses lever; its flags come after BENCH_SETS, so its benchmark wins for its training).
+# HOUSES_DIR (the houses lever; its flags come after BENCH_SETS, so its benchmark wins for its training);
+# TRAIN_BENCH (the training benchmark, default data/synthetic-train30 = the preset's), ROUTES_DIR,
+# ROUTES_PER_HOUSE (30), ROUTES_DENSITY (2.0) for the routes lever.
 # Output: OUT/NAME (a training run), OUT/NAME/eval-val_dev-STEP, OUT/NAME/paired-STEP/metrics.md (lever minus
 # baseline), OUT/behaviour.md (SR, SPL, stop rate, stop precision/recall, collisions of every evaluation).
 # Resumable: a finished training (OUT/NAME/final) or evaluation (summary.json) is skipped, an unfinished
@@ -52,6 +60,10 @@ EPISODES=${EPISODES:-0}
 LEVERS=${LEVERS:-"baseline history10 progress curriculum lr1e2 houses"}
 HOUSES=${HOUSES:-60}
 HOUSES_DIR=${HOUSES_DIR:-data/synthetic-train$HOUSES}
+TRAIN_BENCH=${TRAIN_BENCH:-data/synthetic-train30}
+ROUTES_DIR=${ROUTES_DIR:-$OUT/routes-data}
+ROUTES_PER_HOUSE=${ROUTES_PER_HOUSE:-30}
+ROUTES_DENSITY=${ROUTES_DENSITY:-2.0}
 read -r -a bench_sets <<< "${BENCH_SETS:-}"
 read -r -a train_sets <<< "${TRAIN_SETS:-}"
 episodes=(); if (( EPISODES > 0 )); then episodes=(--episodes "$EPISODES"); fi
@@ -66,14 +78,37 @@ lever_sets() {  # lever_sets NAME: the --set flags of one lever
     houses) echo "--set bench.synthetic_dir=$HOUSES_DIR --set bench.houses_train=$HOUSES" ;;
     wide) echo "--set policy.tiny_size.text_hidden=128" ;;
     goalroom) echo "--set policy.goal_room_head=true --set train.goal_room_weight=1.0" ;;
+    routes) echo "--set train.data=[synthetic:train,$ROUTES_DIR/episodes/train] --set sim.scenes_dir=$TRAIN_BENCH/scenes" ;;
     seed[0-9]*)
       [[ ${1#seed} =~ ^[0-9]+$ ]] || { echo "navigator_levers: lever '$1': seedN needs a whole number N (e.g. seed44)" >&2; return 2; }
       echo "--set policy.seed=${1#seed}" ;;
-    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses wide goalroom seedN)" >&2; return 2 ;;
+    *) echo "navigator_levers: unknown lever '$1' (known: baseline history10 progress curriculum lr1e2 houses wide goalroom routes seedN)" >&2; return 2 ;;
   esac
 }
 
 say() { echo "[levers] $*"; }
+
+build_routes() {  # decision-centric routes in the training benchmark's training houses (resumable: build-data is)
+  [[ -f $ROUTES_DIR/episodes/train/train.json.gz ]] && { say "skip: routes data (done: $ROUTES_DIR)"; return 0; }
+  if [[ ! -f $TRAIN_BENCH/manifest.json ]]; then
+    say "building the training benchmark $TRAIN_BENCH (the routes are sampled in its training houses)"
+    panovln build-data -c "$PRESET" --synthetic-bench --out "$TRAIN_BENCH" "${bench_sets[@]}"
+  fi
+  local houses
+  houses=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["splits"]["train"]["houses"])' \
+    "$TRAIN_BENCH/manifest.json")
+  say "routes data: $ROUTES_PER_HOUSE routes in each of the $houses training houses of $TRAIN_BENCH -> $ROUTES_DIR"
+  panovln build-data --scenes-dir "$TRAIN_BENCH/scenes" --scenes "$houses" --workers "$WORKERS" \
+    --set "data.routes_per_scene=$ROUTES_PER_HOUSE" --set "data.min_branching_density=$ROUTES_DENSITY" \
+    --out "$ROUTES_DIR"
+  local kept
+  kept=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["kept"])' "$ROUTES_DIR/stats.json")
+  if (( kept == 0 )); then
+    echo "navigator_levers: routes lever: build-data kept no route in $TRAIN_BENCH's training houses ($ROUTES_DIR/stats.json" \
+      "says why); lower ROUTES_DENSITY or use larger houses" >&2
+    exit 2
+  fi
+}
 mkdir -p "$OUT"
 for name in $LEVERS; do lever_sets "$name" > /dev/null; done  # an unknown name fails before any work
 evals=()
@@ -87,6 +122,7 @@ for name in $LEVERS; do
     if [[ $name != baseline && -f $OUT/baseline/recovery.rank0.json && ! -f $dir/recovery.rank0.json ]]; then
       cp "$OUT/baseline/recovery.rank0.json" "$dir/"
     fi
+    [[ $name == routes ]] && build_routes
     resume=(); [[ -f $dir/meta.json ]] && resume=(--resume)
     say "training $name: ${sets[*]:-(the recipe as shipped)}"
     panovln train -c "$PRESET" --out "$dir" "${resume[@]}" --set "train.max_steps=$STEPS" \

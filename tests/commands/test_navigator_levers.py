@@ -101,3 +101,35 @@ def test_seed_lever_needs_a_number(tmp_path):
     res = _run(env)
     assert res.returncode == 2 and "seedN needs a whole number N" in res.stderr
     assert not (Path(env["OUT"]) / "seed4x").exists()
+
+
+def test_routes_lever_mixes_decision_centric_routes_of_the_training_houses(tmp_path):
+    env = _env(tmp_path, LEVERS="routes", STEPS="1", SELECT_STEPS="1", ROUTES_PER_HOUSE="2", ROUTES_DENSITY="1.0",
+               TRAIN_SETS=TINY_TRAIN_SETS)
+    env["TRAIN_BENCH"] = env["BENCH_DIR"]
+    # houses large enough to have branching places (the tiny benchmark's 30-50 m2 houses have none)
+    env["BENCH_SETS"] += " --set bench.houses_val_dev=1 --set bench.min_house_area_m2=80 --set bench.max_house_area_m2=100"
+    res = _run(env)
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
+    out = Path(env["OUT"])
+    routes = out / "routes-data" / "episodes" / "train" / "train.json.gz"
+    bench = Path(env["BENCH_DIR"])
+    train_scenes = {e["scene_id"] for e in _episodes(bench / "episodes" / "train" / "train.json.gz")}
+    built = _episodes(routes)
+    assert built and {e["scene_id"] for e in built} <= train_scenes  # only the training houses
+    resolved = yaml.safe_load((out / "routes" / "config.resolved.yaml").read_text())
+    assert resolved["train"]["data"] == ["synthetic:train", str(routes.parent)]
+    assert resolved["sim"]["scenes_dir"] == str(bench / "scenes")
+    samples = json.loads((out / "routes" / "samples.json").read_text())
+    n_bench = len(_episodes(bench / "episodes" / "train" / "train.json.gz"))
+    rollouts = resolved["train"]["recovery_rollouts"]  # each episode, benchmark or route, gets its recovery roll-outs
+    assert samples["episodes"] == (1 + rollouts) * (n_bench + len(built))
+    assert (out / "routes" / "eval-val_dev-1" / "summary.json").is_file()
+    again = _run(env)
+    assert again.returncode == 0 and "skip: training routes" in again.stdout
+
+
+def _episodes(path: Path) -> list[dict]:
+    import gzip
+
+    return json.loads(gzip.open(path).read())["episodes"]
