@@ -30,6 +30,9 @@
 #                miniature. Built once into ROUTES_DIR (default OUT/routes-data) from TRAIN_BENCH's training houses;
 #                data.min_branching_density=ROUTES_DENSITY (2.0: at the default 4.0 per 10 m, 1 of 600 candidate
 #                routes survives in these small houses, whose random routes have ~2 branching points per 10 m)
+#   A+B          two levers at once, e.g. routes+seed43: the routes lever from another initialisation (a
+#                lever measured over several seeds is compared with the baseline's seeds by
+#                panovln metrics --seeds)
 #   seedN        policy.seed=N (e.g. seed44): the recipe as shipped from another initialisation (same data and
 #                order) -- not a lever but the recipe's seed-to-seed spread, against which a lever's one-seed
 #                difference has to be read (the shipped navigator is seed 42)
@@ -68,7 +71,14 @@ read -r -a bench_sets <<< "${BENCH_SETS:-}"
 read -r -a train_sets <<< "${TRAIN_SETS:-}"
 episodes=(); if (( EPISODES > 0 )); then episodes=(--episodes "$EPISODES"); fi
 
-lever_sets() {  # lever_sets NAME: the --set flags of one lever
+lever_sets() {  # lever_sets NAME: the --set flags of one lever (A+B: both levers' flags, e.g. routes+seed43)
+  if [[ $1 == *+* ]]; then
+    local part flags=()
+    IFS=+ read -r -a parts <<< "$1"
+    for part in "${parts[@]}"; do flags+=("$(lever_sets "$part")") || return 2; done
+    echo "${flags[*]}"
+    return 0
+  fi
   case $1 in
     baseline) ;;
     history10) echo "--set policy.history_max_frames=10" ;;
@@ -122,7 +132,7 @@ for name in $LEVERS; do
     if [[ $name != baseline && -f $OUT/baseline/recovery.rank0.json && ! -f $dir/recovery.rank0.json ]]; then
       cp "$OUT/baseline/recovery.rank0.json" "$dir/"
     fi
-    [[ $name == routes ]] && build_routes
+    [[ +$name+ == *+routes+* ]] && build_routes
     resume=(); [[ -f $dir/meta.json ]] && resume=(--resume)
     say "training $name: ${sets[*]:-(the recipe as shipped)}"
     panovln train -c "$PRESET" --out "$dir" "${resume[@]}" --set "train.max_steps=$STEPS" \

@@ -101,10 +101,14 @@ def test_seed_lever_needs_a_number(tmp_path):
     res = _run(env)
     assert res.returncode == 2 and "seedN needs a whole number N" in res.stderr
     assert not (Path(env["OUT"]) / "seed4x").exists()
+    res = _run(_env(tmp_path, LEVERS="baseline routes+nonsense"))  # each part of a combination is checked first
+    assert res.returncode == 2 and "unknown lever 'nonsense'" in res.stderr
+    assert not (Path(env["OUT"]) / "baseline").exists()
 
 
 def test_routes_lever_mixes_decision_centric_routes_of_the_training_houses(tmp_path):
-    env = _env(tmp_path, LEVERS="routes", STEPS="1", SELECT_STEPS="1", ROUTES_PER_HOUSE="2", ROUTES_DENSITY="1.0",
+    """... from another initialisation: LEVERS="routes+seed43" combines two levers' flags in one run."""
+    env = _env(tmp_path, LEVERS="routes+seed43", STEPS="1", SELECT_STEPS="1", ROUTES_PER_HOUSE="2", ROUTES_DENSITY="1.0",
                TRAIN_SETS=TINY_TRAIN_SETS)
     env["TRAIN_BENCH"] = env["BENCH_DIR"]
     # houses large enough to have branching places (the tiny benchmark's 30-50 m2 houses have none)
@@ -117,16 +121,17 @@ def test_routes_lever_mixes_decision_centric_routes_of_the_training_houses(tmp_p
     train_scenes = {e["scene_id"] for e in _episodes(bench / "episodes" / "train" / "train.json.gz")}
     built = _episodes(routes)
     assert built and {e["scene_id"] for e in built} <= train_scenes  # only the training houses
-    resolved = yaml.safe_load((out / "routes" / "config.resolved.yaml").read_text())
-    assert resolved["train"]["data"] == ["synthetic:train", str(routes.parent)]
+    run = out / "routes+seed43"
+    resolved = yaml.safe_load((run / "config.resolved.yaml").read_text())
+    assert resolved["train"]["data"] == ["synthetic:train", str(routes.parent)] and resolved["policy"]["seed"] == 43
     assert resolved["sim"]["scenes_dir"] == str(bench / "scenes")
-    samples = json.loads((out / "routes" / "samples.json").read_text())
+    samples = json.loads((run / "samples.json").read_text())
     n_bench = len(_episodes(bench / "episodes" / "train" / "train.json.gz"))
     rollouts = resolved["train"]["recovery_rollouts"]  # each episode, benchmark or route, gets its recovery roll-outs
     assert samples["episodes"] == (1 + rollouts) * (n_bench + len(built))
-    assert (out / "routes" / "eval-val_dev-1" / "summary.json").is_file()
+    assert (run / "eval-val_dev-1" / "summary.json").is_file()
     again = _run(env)
-    assert again.returncode == 0 and "skip: training routes" in again.stdout
+    assert again.returncode == 0 and "skip: training routes+seed43" in again.stdout
 
 
 def _episodes(path: Path) -> list[dict]:
