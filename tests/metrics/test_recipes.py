@@ -137,3 +137,26 @@ def test_cli_seeds_errors(tmp_path, capsys):
     assert main(["metrics", "--seeds", f"x={a1}", "--behaviour"]) == 2
     assert main(["metrics", "--seeds", f"x={a1}", "--paired"]) == 2
     assert main(["metrics", "--seeds", f"x={tmp_path / 'missing'}"]) == 2
+
+
+def test_same_runs_pairs_the_runs_of_an_evaluation_time_lever():
+    """Two checkpoints with and without a lever that adds one success each: drawn jointly, every resample
+    differs by exactly the lever's effect on the drawn episodes; drawn independently, the runs' own spread
+    (one run far better than the other) widens the interval."""
+    off = [("a", eps("SSSSFFFF")), ("b", eps("FFFFFFFF"))]
+    on = [("a+", eps("SSSSSFFF")), ("b+", eps("SFFFFFFF"))]
+    joint = recipe_comparison("on", on, "off", off, BOOT, same_runs=True)
+    indep = recipe_comparison("on", on, "off", off, BOOT)
+    assert joint.diff["SR"] == indep.diff["SR"] == pytest.approx(12.5)
+    assert joint.same_runs and not indep.same_runs
+    assert joint.ci["SR"][0] >= 0.0 and indep.ci["SR"][0] < 0.0
+    assert (joint.ci["SR"][1] - joint.ci["SR"][0]) < (indep.ci["SR"][1] - indep.ci["SR"][0])
+    with pytest.raises(DataError, match="same training runs"):
+        recipe_comparison("on", on, "off", off[:1], BOOT, same_runs=True)
+
+
+def test_cli_same_runs(tmp_path, capsys):
+    a, b = make_run(tmp_path / "a", "SSFF"), make_run(tmp_path / "b", "SFFF")
+    assert main(["metrics", "--seeds", f"x={a},{b}", f"y={b},{a}", "--paired", "--same-runs", "--format", "md"]) == 0
+    assert "x − y (same runs)" in capsys.readouterr().out
+    assert main(["metrics", "--seeds", f"x={a}", f"y={b}", "--same-runs"]) == 2  # needs --paired

@@ -39,6 +39,9 @@ def _write(out: str | None, fmt: str, text: str) -> None:
               help="PATHS are recipes NAME=RUN[,RUN…], each run one seed (or repeat) of that recipe: the mean over "
                    "its runs, each run's value, their spread and a 95% interval resampling runs and episodes; with "
                    "--paired the first recipe minus each later one (json: \"recipes\", \"recipe_paired\")")
+@click.option("--same-runs", is_flag=True,
+              help="with --seeds --paired: the k-th runs of the recipes share a training run (an evaluation-time "
+                   "lever on the same checkpoints), so the runs are resampled jointly as the episodes are")
 @click.option("--resamples", type=click.IntRange(min=1), default=RESAMPLES, show_default=True,
               help="bootstrap resamples of the episodes")
 @click.option("--seed", type=click.IntRange(min=0), default=SEED, show_default=True, help="bootstrap seed")
@@ -50,8 +53,8 @@ def _write(out: str | None, fmt: str, text: str) -> None:
               help="with --compare, once per RUN in order: the paper row (id or label) the RUN reproduces; only "
                    "those rows are shown")
 @config_options()
-def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, seed_groups, resamples, seed, compare_table,
-            paper_rows, config, overrides, out) -> None:
+def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, seed_groups, same_runs, resamples, seed,
+            compare_table, paper_rows, config, overrides, out) -> None:
     """Recompute NE/OS/SR/SPL/nDTW/SDTW of eval RUN directories from their records alone
     (columns in the paper's order, runs side by side), with 95% bootstrap intervals (episodes
     resampled, seeded), or Time/Speed/Wait/Pauses/Calls/Latency of robot trials with --realworld.
@@ -65,6 +68,8 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, seed_grou
 
     --out DIR also writes the output to DIR/metrics.<md|csv|json|tex>; -c/--set eval.dtw=… and
     eval.metrics_tolerance=… set the DTW method and the tolerance of the check."""
+    if same_runs and not (seed_groups and paired):
+        raise click.UsageError("--same-runs pairs the runs of recipes: use it with --seeds --paired")
     _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows, seed_groups, behaviour)
     loaded = load(config, overrides)
     cfg = loaded.config
@@ -77,7 +82,7 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, seed_grou
 
     if seed_groups:
         _recipes(paths, dtw_choice(loaded, dtw), cfg.eval.metrics_tolerance, Bootstrap(resamples, seed), paired, fmt,
-                 out)
+                 out, same_runs)
         return
     checks = _recompute(paths, dtw_choice(loaded, dtw), cfg.eval.metrics_tolerance)
     report = _report(checks, Bootstrap(resamples, seed), ci, paired, compare_table, paper_rows)
@@ -149,7 +154,7 @@ def _report(checks, boot, ci: bool, paired: bool, compare_table: str | None, pap
     return report
 
 
-def _recipes(specs, dtw, tolerance: float, boot, paired: bool, fmt: str, out: str | None) -> None:
+def _recipes(specs, dtw, tolerance: float, boot, paired: bool, fmt: str, out: str | None, same_runs: bool) -> None:
     from ..metrics.recipes import parse_group, recipe_comparison, recipe_summary, render_recipes
 
     groups = [parse_group(s) for s in specs]
@@ -158,7 +163,8 @@ def _recipes(specs, dtw, tolerance: float, boot, paired: bool, fmt: str, out: st
         raise click.UsageError(f"--seeds: a recipe name is given twice ({', '.join(names)}); name each recipe once")
     runs = {name: [(c.row.run, c.episodes) for c in _recompute(paths, dtw, tolerance)] for name, paths in groups}
     summaries = [recipe_summary(n, runs[n], boot) for n in names]
-    pairs = [recipe_comparison(names[0], runs[names[0]], n, runs[n], boot) for n in names[1:]] if paired else []
+    pairs = ([recipe_comparison(names[0], runs[names[0]], n, runs[n], boot, same_runs=same_runs) for n in names[1:]]
+             if paired else [])
     text = render_recipes(summaries, pairs, boot, "md" if fmt == "table" else fmt)
     click.echo(text, nl=False)
     _write(out, fmt, text)

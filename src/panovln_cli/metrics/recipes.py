@@ -11,7 +11,8 @@ both sources of chance, and compares recipes with that interval:
   with replacement (n of n, the same episodes for every run, since the runs saw the same episodes),
   and takes the mean over the drawn runs × drawn episodes.
 * :func:`recipe_comparison` — recipe A minus recipe B on the episodes every run of both holds: each
-  resample draws A's runs and B's runs independently and one set of episodes for both.
+  resample draws A's runs and B's runs independently and one set of episodes for both; with
+  ``same_runs`` (an evaluation-time lever on the same trained checkpoints) the same run indices for both.
 
 The episode draws come from ``default_rng(seed)`` exactly as :func:`~.intervals.bootstrap_interval`
 and :func:`~.intervals.paired_comparison` draw them, the run draws from a second generator, so a
@@ -161,12 +162,13 @@ class RecipeComparison:
     runs_a: int
     runs_b: int
     episodes: int
+    same_runs: bool = False  # runs drawn jointly (the k-th runs of A and B share a training run)
     diff: dict[str, float | None] = field(default_factory=dict)
     ci: dict[str, Interval | None] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"a": self.a, "b": self.b, "runs_a": self.runs_a, "runs_b": self.runs_b,
-                               "episodes": self.episodes}
+                               "episodes": self.episodes, "same_runs": self.same_runs}
         for m in INTERVAL_METRICS:
             ci = self.ci.get(m)
             out[m] = self.diff.get(m)
@@ -175,12 +177,21 @@ class RecipeComparison:
 
 
 def recipe_comparison(a: str, a_runs: Sequence[Run], b: str, b_runs: Sequence[Run],
-                      boot: Bootstrap) -> RecipeComparison:
-    """Recipe A minus recipe B on the episodes all their runs hold (module docstring)."""
+                      boot: Bootstrap, *, same_runs: bool = False) -> RecipeComparison:
+    """Recipe A minus recipe B on the episodes all their runs hold (module docstring).
+
+    ``same_runs``: A's k-th run and B's k-th run come from one training run (an evaluation-time lever,
+    e.g. a stop verifier, on the same checkpoints), so each resample draws the same run indices for
+    both — the paired bootstrap over runs as well as episodes."""
     ids = shared_episodes([*a_runs, *b_runs])
-    res = RecipeComparison(a, b, len(a_runs), len(b_runs), len(ids))
+    if same_runs and len(a_runs) != len(b_runs):
+        raise DataError(f"--same-runs pairs the k-th run of {a} with the k-th run of {b}, but they have "
+                        f"{len(a_runs)} and {len(b_runs)} runs", where="--seeds",
+                        fix="give both recipes the same training runs in the same order, or drop --same-runs")
+    res = RecipeComparison(a, b, len(a_runs), len(b_runs), len(ids), same_runs=same_runs)
     da = _run_draws(len(a_runs), boot.samples, boot.seed)
-    db = np.random.default_rng([boot.seed, 2]).integers(0, len(b_runs), size=(boot.samples, len(b_runs)))
+    db = da if same_runs else np.random.default_rng([boot.seed, 2]).integers(0, len(b_runs),
+                                                                               size=(boot.samples, len(b_runs)))
     for m in INTERVAL_METRICS:
         xa, xb = _matrix(a_runs, ids, m), _matrix(b_runs, ids, m)
         both = np.isfinite(xa).any(axis=0) & np.isfinite(xb).any(axis=0)  # episodes with the value on both sides
@@ -232,7 +243,7 @@ def recipe_grids(summaries: Sequence[RecipeSummary], pairs: Sequence[RecipeCompa
     if pairs:
         if text:
             pcols = ["runs A", "runs B", "episodes"] + [f"Δ {m} [95% CI]" for m in ms]
-            prows = [[f"{p.a} − {p.b}", p.runs_a, p.runs_b, p.episodes]
+            prows = [[f"{p.a} − {p.b}" + (" (same runs)" if p.same_runs else ""), p.runs_a, p.runs_b, p.episodes]
                      + [_cell(p.diff[m], p.ci[m], signed=True) for m in ms] for p in pairs]
         else:
             pcols = ["B", "runs_a", "runs_b", "episodes"] + [c for m in ms for c in (m, f"{m}_lo", f"{m}_hi")]
