@@ -68,9 +68,7 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, seed_grou
 
     --out DIR also writes the output to DIR/metrics.<md|csv|json|tex>; -c/--set eval.dtw=… and
     eval.metrics_tolerance=… set the DTW method and the tolerance of the check."""
-    if same_runs and not (seed_groups and paired):
-        raise click.UsageError("--same-runs pairs the runs of recipes: use it with --seeds --paired")
-    _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows, seed_groups, behaviour)
+    _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows, seed_groups, behaviour, same_runs)
     loaded = load(config, overrides)
     cfg = loaded.config
     if realworld:
@@ -96,7 +94,9 @@ def metrics(paths, fmt, dtw, realworld, strict, behaviour, ci, paired, seed_grou
                              fix="see the warnings above; the records may have been edited")
 
 
-def _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows, seed_groups, behaviour) -> None:
+def _check_flags(paths, dtw, realworld, paired, compare_table, paper_rows, seed_groups, behaviour, same_runs) -> None:
+    if same_runs and not (seed_groups and paired):
+        raise click.UsageError("--same-runs pairs the runs of recipes: use it with --seeds --paired")
     if seed_groups and (realworld or compare_table or behaviour):
         raise click.UsageError("--seeds summarises eval runs by recipe: use it without --realworld, --compare and "
                                "--behaviour")

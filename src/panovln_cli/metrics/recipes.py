@@ -79,8 +79,9 @@ def shared_episodes(runs: Sequence[Run]) -> list[str]:
     return ids
 
 
-def _run_draws(k: int, samples: int, seed: int) -> np.ndarray:
-    return np.random.default_rng([seed, 1]).integers(0, k, size=(samples, k))
+def _run_draws(k: int, samples: int, seed: int, stream: int = 1) -> np.ndarray:
+    """Run indices of every resample (k of k, with replacement), from their own generator ``[seed, stream]``."""
+    return np.random.default_rng([seed, stream]).integers(0, k, size=(samples, k))
 
 
 def _episode_draws(n: int, samples: int, seed: int):
@@ -190,8 +191,7 @@ def recipe_comparison(a: str, a_runs: Sequence[Run], b: str, b_runs: Sequence[Ru
                         fix="give both recipes the same training runs in the same order, or drop --same-runs")
     res = RecipeComparison(a, b, len(a_runs), len(b_runs), len(ids), same_runs=same_runs)
     da = _run_draws(len(a_runs), boot.samples, boot.seed)
-    db = da if same_runs else np.random.default_rng([boot.seed, 2]).integers(0, len(b_runs),
-                                                                               size=(boot.samples, len(b_runs)))
+    db = da if same_runs else _run_draws(len(b_runs), boot.samples, boot.seed, stream=2)
     for m in INTERVAL_METRICS:
         xa, xb = _matrix(a_runs, ids, m), _matrix(b_runs, ids, m)
         both = np.isfinite(xa).any(axis=0) & np.isfinite(xb).any(axis=0)  # episodes with the value on both sides
