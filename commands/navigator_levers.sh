@@ -47,9 +47,14 @@
 # TRAIN_SETS (training only, e.g. a frame cache: --set train.frame_cache_dir=data/frames-train30), HOUSES and
 # HOUSES_DIR (the houses lever; its flags come after BENCH_SETS, so its benchmark wins for its training);
 # TRAIN_BENCH (the training benchmark, default data/synthetic-train30 = the preset's), ROUTES_DIR,
-# ROUTES_PER_HOUSE (30), ROUTES_DENSITY (2.0) for the routes lever.
-# Output: OUT/NAME (a training run), OUT/NAME/eval-val_dev-STEP, OUT/NAME/paired-STEP/metrics.md (lever minus
-# baseline), OUT/behaviour.md (SR, SPL, stop rate, stop precision/recall, collisions of every evaluation).
+# ROUTES_PER_HOUSE (30), ROUTES_DENSITY (2.0) for the routes lever; DEV_HOUSES (val_dev houses, default 3 = the
+# benchmark's own 60 episodes) and DEV_DIR (default data/synthetic-devDEV_HOUSES): a larger selection split, the
+# same benchmark with more val_dev houses (its first 60 episodes are the default val_dev's; DEV_HOUSES=12 gives
+# 240), built on first use -- at 60 episodes the recipe's seeds are indistinguishable (Cochran's Q p = 0.14,
+# results/levers/seed-spread.md), so a lever's difference needs more episodes to resolve.
+# Output: OUT/NAME (a training run), OUT/NAME/eval-TAG-STEP (TAG = val_dev, or val_devN with DEV_HOUSES=N),
+# OUT/NAME/paired[-TAG]-STEP/metrics.md (lever minus baseline), OUT/behaviour[-TAG].md (SR, SPL, stop rate,
+# stop precision/recall, collisions of every evaluation).
 # Resumable: a finished training (OUT/NAME/final) or evaluation (summary.json) is skipped, an unfinished
 # training continues with --resume. The baseline's recovery roll-outs are copied to the other levers (a
 # lever that changes what they depend on, e.g. history10, rolls out its own).
@@ -70,6 +75,13 @@ ROUTES_DENSITY=${ROUTES_DENSITY:-2.0}
 read -r -a bench_sets <<< "${BENCH_SETS:-}"
 read -r -a train_sets <<< "${TRAIN_SETS:-}"
 episodes=(); if (( EPISODES > 0 )); then episodes=(--episodes "$EPISODES"); fi
+DEV_HOUSES=${DEV_HOUSES:-3}
+[[ $DEV_HOUSES =~ ^[1-9][0-9]*$ ]] || { echo "navigator_levers: DEV_HOUSES='$DEV_HOUSES' must be a whole number of val_dev houses (e.g. 12)" >&2; exit 2; }
+dev_sets=(); tag=val_dev; suffix=""
+if (( DEV_HOUSES != 3 )); then
+  dev_sets=(--set "bench.synthetic_dir=${DEV_DIR:-data/synthetic-dev$DEV_HOUSES}" --set "bench.houses_val_dev=$DEV_HOUSES")
+  tag=val_dev$DEV_HOUSES; suffix=-$tag
+fi
 
 lever_sets() {  # lever_sets NAME: the --set flags of one lever (A+B: both levers' flags, e.g. routes+seed43)
   if [[ $1 == *+* ]]; then
@@ -140,22 +152,22 @@ for name in $LEVERS; do
   fi
   for st in $SELECT_STEPS; do
     ck=$(printf "%s/checkpoints/step-%06d" "$dir" "$st")
-    ev=$dir/eval-val_dev-$st
+    ev=$dir/eval-$tag-$st
     if [[ -f $ev/summary.json ]]; then say "skip: evaluation $ev (done)"; evals+=("$ev"); continue; fi
     [[ -d $ck ]] || { say "no checkpoint $ck (train.save_every must divide $st)"; exit 2; }
     panovln eval --bench synthetic --split val_dev --checkpoint "$ck" --cge --workers "$WORKERS" "${episodes[@]}" \
-      "${bench_sets[@]}" --out "$ev"
+      "${bench_sets[@]}" "${dev_sets[@]}" --out "$ev"
     evals+=("$ev")
   done
 done
 for name in $LEVERS; do
   [[ $name == baseline || ! -d $OUT/baseline ]] && continue
   for st in $SELECT_STEPS; do
-    panovln metrics "$OUT/$name/eval-val_dev-$st" "$OUT/baseline/eval-val_dev-$st" --paired --format md \
-      --out "$OUT/$name/paired-$st" > /dev/null
+    panovln metrics "$OUT/$name/eval-$tag-$st" "$OUT/baseline/eval-$tag-$st" --paired --format md \
+      --out "$OUT/$name/paired$suffix-$st" > /dev/null
   done
 done
 tmp=$(mktemp -d "$OUT/.behaviour.XXXXXX")  # own folder: a concurrent invocation never sees a half-written table
 panovln metrics "${evals[@]}" --behaviour --format md --out "$tmp" > /dev/null
-mv "$tmp/metrics.md" "$OUT/behaviour.md" && rmdir "$tmp"
-say "done: $OUT/behaviour.md and OUT/LEVER/paired-STEP/metrics.md (lever − baseline on val_dev)"
+mv "$tmp/metrics.md" "$OUT/behaviour$suffix.md" && rmdir "$tmp"
+say "done: $OUT/behaviour$suffix.md and OUT/LEVER/paired$suffix-STEP/metrics.md (lever − baseline on $tag)"

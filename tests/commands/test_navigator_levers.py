@@ -84,16 +84,29 @@ def test_goalroom_lever_labels_the_real_houses_and_saves_its_head(tmp_path):
 
 
 def test_seed_lever_trains_the_recipe_from_another_initialisation(tmp_path):
-    env = _env(tmp_path, LEVERS="seed44", STEPS="1", SELECT_STEPS="1", TRAIN_SETS=TINY_TRAIN_SETS)
+    """... and DEV_HOUSES evaluates it on a larger selection split: the same benchmark with more val_dev houses,
+    built in DEV_DIR on first use, whose first val_dev house is the default's."""
+    dev = tmp_path / "bench-dev2"
+    env = _env(tmp_path, LEVERS="seed44", STEPS="1", SELECT_STEPS="1", TRAIN_SETS=TINY_TRAIN_SETS,
+               DEV_HOUSES="2", DEV_DIR=str(dev))
     env["BENCH_SETS"] += " --set bench.houses_val_dev=1"
     res = _run(env)
     assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-4000:]
     out = Path(env["OUT"])
     resolved = yaml.safe_load((out / "seed44" / "config.resolved.yaml").read_text())
     assert resolved["policy"]["seed"] == 44 and resolved["seed"] == 42  # the init changes, the data order does not
-    assert (out / "seed44" / "eval-val_dev-1" / "summary.json").is_file()
-    assert "seed44/eval-val_dev-1 " in (out / "behaviour.md").read_text()
+    assert resolved["bench"]["houses_val_dev"] == 1  # training is not touched by DEV_HOUSES
+    ev = yaml.safe_load((out / "seed44" / "eval-val_dev2-1" / "config.resolved.yaml").read_text())["bench"]
+    assert (ev["synthetic_dir"], ev["houses_val_dev"]) == (str(dev), 2)
+    assert (out / "seed44" / "eval-val_dev2-1" / "summary.json").is_file()
+    houses = json.loads((dev / "manifest.json").read_text())["houses"]["val_dev"]
+    assert len(houses) == 2
+    assert (dev / "scenes" / "synthetic" / f"{houses[0]}.glb").read_bytes() == (
+        Path(env["BENCH_DIR"]) / "scenes" / "synthetic" / f"{houses[0]}.glb").read_bytes()
+    assert "seed44/eval-val_dev2-1 " in (out / "behaviour-val_dev2.md").read_text()
     assert not list(out.glob(".behaviour.*"))  # the table's private folder is gone
+    bad = _run({**env, "DEV_HOUSES": "twelve"})
+    assert bad.returncode == 2 and "DEV_HOUSES='twelve'" in bad.stderr
 
 
 def test_seed_lever_needs_a_number(tmp_path):

@@ -11,7 +11,10 @@ Hand reasoning behind the expected values (2000 resamples, seed 0, 95%):
 * recipe A (two runs, every episode a success) minus recipe B (two runs, every episode a failure):
   every resample gives 100 − 0 → +100 [100, 100];
 * one run against one run: the difference of the means over the same drawn episodes is the mean of
-  the per-episode differences → exactly ``--paired``'s interval.
+  the per-episode differences → exactly ``--paired``'s interval;
+* Cochran's Q of runs [1100], [1000], [1110]: run counts C = 2, 1, 3, episode counts R = 3, 2, 1, 0,
+  N = 6, Σ C² = Σ R² = 14 → Q = 2 · (3 · 14 − 36) / (3 · 6 − 14) = 3, p = exp(−3/2) (χ², 2 df);
+  two runs that differ on b = 5 episodes one way and c = 1 the other: Q = McNemar's (b − c)² / (b + c) = 16/6.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from metrics.handmade_runs import make_run, record
 from panovln_cli.cli import main
 from panovln_cli.errors import DataError
 from panovln_cli.metrics.intervals import Bootstrap, bootstrap_interval, paired_comparison, percent_values
-from panovln_cli.metrics.recipes import parse_group, recipe_comparison, recipe_summary, render_recipes
+from panovln_cli.metrics.recipes import cochran_q, parse_group, recipe_comparison, recipe_summary, render_recipes
 
 BOOT = Bootstrap()
 
@@ -160,3 +163,29 @@ def test_cli_same_runs(tmp_path, capsys):
     assert main(["metrics", "--seeds", f"x={a},{b}", f"y={b},{a}", "--paired", "--same-runs", "--format", "md"]) == 0
     assert "x − y (same runs)" in capsys.readouterr().out
     assert main(["metrics", "--seeds", f"x={a}", f"y={b}", "--same-runs"]) == 2  # needs --paired
+
+
+def test_cochran_q_by_hand():
+    q, df, p = cochran_q([[1, 1, 0, 0], [1, 0, 0, 0], [1, 1, 1, 0]])
+    assert (q, df) == (3.0, 2) and p == pytest.approx(math.exp(-1.5))
+    a = [1] * 5 + [0] + [1, 1, 0, 0]  # b = 5 episodes only run a solves, c = 1 only run b, 2 both, 2 neither
+    b = [0] * 5 + [1] + [1, 1, 0, 0]
+    q, df, p = cochran_q([a, b])
+    assert df == 1 and q == pytest.approx(16 / 6) and p == pytest.approx(math.erfc(math.sqrt(16 / 12)))
+    assert cochran_q([[1, 0, 1], [1, 0, 1]]) == (0.0, 1, 1.0)  # no episode splits the runs
+    with pytest.raises(ValueError, match="0/1"):
+        cochran_q([[0.5, 1.0], [1.0, 1.0]])
+    with pytest.raises(ValueError, match="at least 2 runs"):
+        cochran_q([[1, 0]])
+
+
+def test_recipe_reports_whether_its_runs_differ():
+    """SR and OS get Cochran's p (binary per episode), SPL none; one run has none."""
+    s = recipe_summary("r", [("a", eps("SSFF")), ("b", eps("SFFF")), ("c", eps("SSSF"))], BOOT)
+    assert s.differ_p["SR"] == pytest.approx(math.exp(-1.5)) and "SPL" not in s.differ_p
+    assert recipe_summary("r", [("a", eps("SSFF"))], BOOT).differ_p["SR"] is None
+    md = render_recipes([s], [], BOOT, "md")
+    assert "runs differ p" in md and f"| {math.exp(-1.5):.3f} |" in md
+    obj = json.loads(render_recipes([s], [], BOOT, "json"))["recipes"][0]
+    assert obj["SR_differ_p"] == pytest.approx(math.exp(-1.5)) and "SPL_differ_p" not in obj
+    assert render_recipes([s], [], BOOT, "csv").splitlines()[0].endswith(",OS_differ_p,SR_differ_p")

@@ -13,6 +13,10 @@ both sources of chance, and compares recipes with that interval:
 * :func:`recipe_comparison` — recipe A minus recipe B on the episodes every run of both holds: each
   resample draws A's runs and B's runs independently and one set of episodes for both; with
   ``same_runs`` (an evaluation-time lever on the same trained checkpoints) the same run indices for both.
+* :func:`cochran_q` — do a recipe's runs differ at all on these episodes? Cochran's Q test that every
+  run has the same success probability (SR, OS: the 0/1 metrics), given each episode's difficulty.
+  A large p says the run-to-run spread is what the episode × run chance of a split this size gives,
+  so more episodes (not more seeds) would resolve the recipe; a small p says the seeds really differ.
 
 The episode draws come from ``default_rng(seed)`` exactly as :func:`~.intervals.bootstrap_interval`
 and :func:`~.intervals.paired_comparison` draw them, the run draws from a second generator, so a
@@ -118,6 +122,7 @@ class RecipeSummary:
     per_run: dict[str, list[float | None]] = field(default_factory=dict)
     sd: dict[str, float | None] = field(default_factory=dict)
     ci: dict[str, Interval | None] = field(default_factory=dict)
+    differ_p: dict[str, float | None] = field(default_factory=dict)  # Cochran's Q p (BINARY metrics, ≥ 2 runs)
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"recipe": self.name, "runs": self.runs, "episodes": self.episodes,
@@ -128,11 +133,38 @@ class RecipeSummary:
             out[f"{m}_ci"] = list(ci) if ci else None
             out[f"{m}_per_run"] = self.per_run.get(m)
             out[f"{m}_sd"] = self.sd.get(m)
+            if m in BINARY:
+                out[f"{m}_differ_p"] = self.differ_p.get(m)
         return out
 
 
 def _finite(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
+
+
+BINARY = ("OS", "SR")  # the 0/1 per-episode metrics Cochran's Q applies to
+
+
+def cochran_q(x: np.ndarray) -> tuple[float, int, float]:
+    """Cochran's Q test on a runs × episodes 0/1 matrix: (Q, degrees of freedom k − 1, p).
+
+    Q = (k − 1) (k Σ_runs C² − N²) / (k N − Σ_episodes R²) with C the runs' success counts, R the
+    episodes' and N the total; under "every run has the same success probability" Q is χ² with k − 1
+    degrees of freedom. Episodes every run solves or every run fails carry no information (they add
+    k to N and k² to Σ R², nothing to Q); when no episode splits the runs, Q = 0 and p = 1. With two
+    runs Q is McNemar's statistic without continuity correction."""
+    from scipy.stats import chi2
+
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 2 or x.shape[0] < 2 or not np.isin(x, (0.0, 1.0)).all():
+        raise ValueError("cochran_q needs a runs × episodes matrix of 0/1 values with at least 2 runs")
+    k = x.shape[0]
+    c, r, n = x.sum(axis=1), x.sum(axis=0), x.sum()
+    den = k * n - (r ** 2).sum()
+    if den == 0:
+        return 0.0, k - 1, 1.0
+    q = float((k - 1) * (k * (c ** 2).sum() - n ** 2) / den)
+    return q, k - 1, float(chi2.sf(q, k - 1))
 
 
 def recipe_summary(name: str, runs: Sequence[Run], boot: Bootstrap) -> RecipeSummary:
@@ -153,6 +185,8 @@ def recipe_summary(name: str, runs: Sequence[Run], boot: Bootstrap) -> RecipeSum
         for start, eps in _episode_draws(len(ids), boot.samples, boot.seed):
             stats[start:start + len(eps)] = _means(x, draws[start:start + len(eps)], eps)
         res.ci[m] = _quantiles(stats, boot.level) if res.mean[m] is not None else None
+        if m in BINARY:
+            res.differ_p[m] = cochran_q(x / 100.0)[2] if len(runs) > 1 and np.isfinite(x).all() else None
     return res
 
 
@@ -228,17 +262,21 @@ def recipe_grids(summaries: Sequence[RecipeSummary], pairs: Sequence[RecipeCompa
 
     ms = SHOWN if text else INTERVAL_METRICS
     if text:
-        cols = ["runs", "episodes"] + [c for m in ms for c in (f"{m} [95% CI]", f"{m} per run", f"{m} run SD")]
+        cols = (["runs", "episodes"] + [c for m in ms for c in (f"{m} [95% CI]", f"{m} per run", f"{m} run SD")]
+                + ["SR runs differ p"])
         rows = [[s.name, len(s.runs), s.episodes]
                 + [c for m in ms for c in (_cell(s.mean[m], s.ci[m]), _per_run(s.per_run[m]),
-                                           "–" if s.sd[m] is None else f"{s.sd[m]:.1f}")] for s in summaries]
+                                           "–" if s.sd[m] is None else f"{s.sd[m]:.1f}")]
+                + ["–" if s.differ_p.get("SR") is None else f"{s.differ_p['SR']:.3f}"] for s in summaries]
     else:
-        cols = ["runs", "episodes"] + [c for m in ms for c in (m, f"{m}_lo", f"{m}_hi", f"{m}_sd", f"{m}_per_run")]
+        cols = (["runs", "episodes"] + [c for m in ms for c in (m, f"{m}_lo", f"{m}_hi", f"{m}_sd", f"{m}_per_run")]
+                + [f"{m}_differ_p" for m in BINARY])
         rows = [[s.name, len(s.runs), s.episodes]
                 + [c for m in ms for c in (s.mean[m], *(s.ci[m] or (None, None)), s.sd[m],
                                            ";".join("" if v is None else f"{v:.6g}" for v in s.per_run[m]))]
-                for s in summaries]
-    out = [("Recipes: mean over their runs (seeds) and shared episodes [95% CI, runs and episodes resampled]",
+                + [s.differ_p.get(m) for m in BINARY] for s in summaries]
+    out = [("Recipes: mean over their runs (seeds) and shared episodes [95% CI, runs and episodes resampled]; "
+            "runs differ p: Cochran's Q test that the runs have one success rate",
             Grid(cols, rows, None, "recipe"))]
     if pairs:
         if text:
