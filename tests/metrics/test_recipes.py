@@ -28,7 +28,13 @@ from metrics.handmade_runs import make_run, record
 from panovln_cli.cli import main
 from panovln_cli.errors import DataError
 from panovln_cli.metrics.intervals import Bootstrap, bootstrap_interval, paired_comparison, percent_values
-from panovln_cli.metrics.recipes import cochran_q, parse_group, recipe_comparison, recipe_summary, render_recipes
+from panovln_cli.metrics.recipes import (
+    cochran_q,
+    parse_group,
+    recipe_comparison,
+    recipe_summary,
+    render_recipes,
+)
 
 BOOT = Bootstrap()
 
